@@ -1,0 +1,5 @@
+"""``python -m fdtool``."""
+
+from .cli.main import main
+
+main()

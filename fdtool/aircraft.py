@@ -1,0 +1,289 @@
+"""Aircraft configuration: geometry, mass and inertia, sensor positions, channel map.
+
+An aircraft config is a TOML file (see ``configs/``)::
+
+    [aircraft]
+    name = "F-4"
+    source = "Napolitano et al. 2001, Tables 1-2"   # where the data come from
+    [geometry]
+    wing_area_m2 = 49.24
+    span_m = 11.80
+    chord_m = 4.877
+    [mass]
+    mass_kg = 17690.0
+    Ixx_kgm2 = 33895.0
+    Iyy_kgm2 = 165681.0
+    Izz_kgm2 = 189543.0
+    Ixz_kgm2 = 2983.0
+    cg_m = [0.0, 0.0, 0.0]            # body axes, relative to the reference point
+    [sensors.alpha_vane]              # sensor positions, same axes and reference point
+    position_m = [5.0, 0.0, 0.0]
+    [channels.q]                      # channel map entries (see fdtool.channels)
+    source = "/imu/angular_velocity.y"
+    unit = "rad/s"
+    [controls]                        # sign conventions, stated in words
+    de = "trailing edge down positive"
+    [flight_condition]                # nominal condition (simulation, a-priori checks)
+    V_mps = 267.0
+    altitude_m = 10668.0
+    [aero]                            # nondimensional derivatives: a-priori / simulation truth
+    Cm_alpha = -0.4
+    [propulsion]
+    thrust_channel = "thrust"         # canonical channel with thrust along body x, N (optional)
+
+Unknown top-level tables are kept in :attr:`AircraftConfig.extra` (the
+simulator keeps its model data under ``[sim]``); unknown keys inside the known
+tables are errors, so that typos do not pass silently.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ._toml import dumps_toml, load_toml
+from .channels import ChannelMap
+from .errors import ConfigError
+
+_KNOWN_SENSORS = ("alpha_vane", "beta_vane", "accelerometer", "gyro", "pitot", "gps", "imu")
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A sensor's mounting.
+
+    Attributes
+    ----------
+    position_m : tuple of float
+        Position in body axes (x fwd, y right, z down), m, relative to the reference point.
+    delay_s : float
+        Known time delay of the sensor, s (0 if unknown).
+    """
+
+    position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    delay_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    """Everything fdtool needs to know about an aircraft.
+
+    Attributes
+    ----------
+    name : str
+        Aircraft name.
+    wing_area_m2, span_m, chord_m : float
+        Reference area S (m²), span b (m) and mean aerodynamic chord c̄ (m).
+    mass_kg : float
+        Mass, kg.
+    Ixx_kgm2, Iyy_kgm2, Izz_kgm2, Ixz_kgm2 : float
+        Inertia about the CG in body axes, kg·m² (Ixz positive as in Etkin's convention,
+        i.e. the product of inertia ∫xz dm).
+    cg_m : tuple of float
+        CG in body axes relative to the reference point, m.
+    sensors : mapping of str to Sensor
+        Sensor mountings (``alpha_vane``, ``beta_vane``, ``accelerometer``...).
+    channels : ChannelMap
+        Channel map from log names to canonical channels.
+    controls : mapping
+        Control sign conventions, in words (for reports).
+    flight_condition : mapping
+        Nominal flight condition (``V_mps``, ``altitude_m``, ``rho_kgm3``, ``alpha_deg``...).
+    aero : mapping of str to float
+        Nondimensional derivatives by fdtool name (a-priori values or simulation truth).
+    propulsion : mapping
+        ``thrust_channel`` (canonical channel name), ``thrust_angle_deg``...
+    source : str
+        Where the data come from.
+    extra : mapping
+        Other tables of the file (``[sim]``...), kept as read.
+    path : str
+        File the config was read from ("" if built in code).
+    """
+
+    name: str
+    wing_area_m2: float
+    span_m: float
+    chord_m: float
+    mass_kg: float
+    Ixx_kgm2: float
+    Iyy_kgm2: float
+    Izz_kgm2: float
+    Ixz_kgm2: float = 0.0
+    cg_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    sensors: Mapping[str, Sensor] = field(default_factory=dict)
+    channels: ChannelMap = field(default_factory=ChannelMap)
+    controls: Mapping[str, str] = field(default_factory=dict)
+    flight_condition: Mapping[str, float] = field(default_factory=dict)
+    aero: Mapping[str, float] = field(default_factory=dict)
+    propulsion: Mapping[str, Any] = field(default_factory=dict)
+    source: str = ""
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    path: str = ""
+
+    # -- derived ------------------------------------------------------------
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia tensor about the CG, body axes, kg·m² (3×3, with −Ixz off the diagonal)."""
+        return np.array(
+            [[self.Ixx_kgm2, 0.0, -self.Ixz_kgm2], [0.0, self.Iyy_kgm2, 0.0], [-self.Ixz_kgm2, 0.0, self.Izz_kgm2]]
+        )
+
+    def sensor_position(self, name: str) -> np.ndarray:
+        """Position of sensor ``name`` relative to the CG, body axes, m (zero if not configured)."""
+        s = self.sensors.get(name)
+        pos = np.asarray(s.position_m if s else self.cg_m, dtype=float)
+        return pos - np.asarray(self.cg_m, dtype=float)
+
+    def replace(self, **changes: Any) -> "AircraftConfig":
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    # -- I/O -------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "AircraftConfig":
+        """Read an aircraft config file; errors name the file and the key."""
+        d = load_toml(path, "aircraft config")
+        return cls.from_dict(d, where=str(path))
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "aircraft config") -> "AircraftConfig":
+        """Build from the nested tables of an aircraft config."""
+
+        def table(name: str) -> Mapping[str, Any]:
+            t = d.get(name, {})
+            if not isinstance(t, Mapping):
+                raise ConfigError(f"{where}: [{name}] must be a table")
+            return t
+
+        def check_keys(name: str, allowed: set[str]) -> None:
+            unknown = set(table(name)) - allowed
+            if unknown:
+                raise ConfigError(f"{where}: unknown key(s) in [{name}]: {', '.join(sorted(unknown))}")
+
+        def num(tname: str, key: str, required: bool = True, default: float = 0.0, positive: bool = True) -> float:
+            t = table(tname)
+            if key not in t:
+                if required:
+                    raise ConfigError(f"{where}: missing {tname}.{key}")
+                return default
+            try:
+                v = float(t[key])
+            except (TypeError, ValueError):
+                raise ConfigError(f"{where}: {tname}.{key} must be a number, got {t[key]!r}") from None
+            if not np.isfinite(v) or (positive and v <= 0):
+                raise ConfigError(f"{where}: {tname}.{key} must be a positive number, got {t[key]!r}")
+            return v
+
+        def vec3(v: Any, key: str) -> tuple[float, float, float]:
+            try:
+                arr = tuple(float(x) for x in v)
+            except (TypeError, ValueError):
+                arr = ()
+            if len(arr) != 3:
+                raise ConfigError(f"{where}: {key} must be a list of three numbers (m), got {v!r}")
+            return arr  # type: ignore[return-value]
+
+        check_keys("aircraft", {"name", "source", "description"})
+        check_keys("geometry", {"wing_area_m2", "span_m", "chord_m"})
+        check_keys("mass", {"mass_kg", "Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2", "Ixz_kgm2", "cg_m"})
+        ac = table("aircraft")
+        name = str(ac.get("name", Path(where).stem if where else "aircraft"))
+        sensors = {}
+        for sname, s in table("sensors").items():
+            if not isinstance(s, Mapping):
+                raise ConfigError(f"{where}: [sensors.{sname}] must be a table")
+            unknown = set(s) - {"position_m", "delay_s"}
+            if unknown:
+                raise ConfigError(f"{where}: unknown key(s) in [sensors.{sname}]: {', '.join(sorted(unknown))}")
+            sensors[sname] = Sensor(vec3(s.get("position_m", (0, 0, 0)), f"sensors.{sname}.position_m"),
+                                    float(s.get("delay_s", 0.0)))
+        aero = {}
+        for k, v in table("aero").items():
+            try:
+                aero[k] = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{where}: aero.{k} must be a number, got {v!r}") from None
+        fc = {}
+        for k, v in table("flight_condition").items():
+            try:
+                fc[k] = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(f"{where}: flight_condition.{k} must be a number, got {v!r}") from None
+        known = {"aircraft", "geometry", "mass", "sensors", "channels", "controls", "flight_condition", "aero", "propulsion"}
+        return cls(
+            name=name,
+            wing_area_m2=num("geometry", "wing_area_m2"),
+            span_m=num("geometry", "span_m"),
+            chord_m=num("geometry", "chord_m"),
+            mass_kg=num("mass", "mass_kg"),
+            Ixx_kgm2=num("mass", "Ixx_kgm2"),
+            Iyy_kgm2=num("mass", "Iyy_kgm2"),
+            Izz_kgm2=num("mass", "Izz_kgm2"),
+            Ixz_kgm2=num("mass", "Ixz_kgm2", required=False, positive=False),
+            cg_m=vec3(table("mass").get("cg_m", (0.0, 0.0, 0.0)), "mass.cg_m"),
+            sensors=sensors,
+            channels=ChannelMap.from_dict(table("channels"), where),
+            controls={str(k): str(v) for k, v in table("controls").items()},
+            flight_condition=fc,
+            aero=aero,
+            propulsion=dict(table("propulsion")),
+            source=str(ac.get("source", "")),
+            extra={k: v for k, v in d.items() if k not in known},
+            path=where if where != "aircraft config" else "",
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested tables as in the TOML file."""
+        d: dict[str, Any] = {
+            "aircraft": {"name": self.name, **({"source": self.source} if self.source else {})},
+            "geometry": {"wing_area_m2": self.wing_area_m2, "span_m": self.span_m, "chord_m": self.chord_m},
+            "mass": {"mass_kg": self.mass_kg, "Ixx_kgm2": self.Ixx_kgm2, "Iyy_kgm2": self.Iyy_kgm2,
+                     "Izz_kgm2": self.Izz_kgm2, "Ixz_kgm2": self.Ixz_kgm2, "cg_m": list(self.cg_m)},
+        }
+        if self.sensors:
+            d["sensors"] = {k: {"position_m": list(s.position_m), **({"delay_s": s.delay_s} if s.delay_s else {})}
+                            for k, s in self.sensors.items()}
+        if self.controls:
+            d["controls"] = dict(self.controls)
+        if self.flight_condition:
+            d["flight_condition"] = dict(self.flight_condition)
+        if self.aero:
+            d["aero"] = dict(self.aero)
+        if self.propulsion:
+            d["propulsion"] = dict(self.propulsion)
+        if self.channels.specs:
+            d["channels"] = self.channels.to_dict()
+        for k, v in self.extra.items():
+            d[k] = v
+        return d
+
+    def to_toml(self) -> str:
+        """The config as TOML text."""
+        return dumps_toml(self.to_dict())
+
+    def write_toml(self, path: str | Path) -> Path:
+        """Write the config to ``path`` (atomically) and return the path."""
+        from .io.atomic import atomic_write_text
+
+        return atomic_write_text(Path(path), self.to_toml())
+
+
+def load_aircraft(spec: "str | Path | AircraftConfig") -> AircraftConfig:
+    """An :class:`AircraftConfig` from a path or an existing config.
+
+    A bare name such as ``"f4"`` is looked up in the ``configs/`` folder shipped
+    beside the package (a source checkout) when it is not a file.
+    """
+    if isinstance(spec, AircraftConfig):
+        return spec
+    p = Path(spec)
+    if not p.exists() and p.suffix == "":
+        here = Path(__file__).resolve().parent.parent / "configs" / f"{p.name}.toml"
+        if here.exists():
+            p = here
+    return AircraftConfig.from_toml(p)

@@ -1,0 +1,46 @@
+"""Exceptions and warnings of fdtool.
+
+Every error that reaches a user is an :class:`FdtoolError` whose message is one
+line naming the file, channel or setting at fault; the CLI prints it without a
+traceback and exits with status 2 (input or usage error) unless a command says
+otherwise.  Warnings say "this result may be wrong"; results keep them so that
+reports can show them.
+"""
+
+from __future__ import annotations
+
+
+class FdtoolError(Exception):
+    """Base class of every error fdtool raises on purpose (bad input, bad settings)."""
+
+
+class ReaderError(FdtoolError):
+    """A log file cannot be read: missing, unknown format, truncated, corrupt."""
+
+
+class MappingError(FdtoolError):
+    """Canonical channels cannot be formed from a log (missing or ill-defined channels)."""
+
+
+class ConfigError(FdtoolError):
+    """An aircraft config or settings file is missing, malformed or inconsistent."""
+
+
+class EstimationError(FdtoolError):
+    """An estimation cannot be carried out (no data, singular problem, no usable maneuver)."""
+
+
+class FdtoolWarning(UserWarning):
+    """Base class of fdtool's warnings."""
+
+
+class DataQualityWarning(FdtoolWarning):
+    """The data can be used but something about it may spoil results (gaps, slow channels, NaNs)."""
+
+
+class IdentifiabilityWarning(FdtoolWarning):
+    """A parameter is poorly determined by the data (collinearity, no excitation, large σ)."""
+
+
+class ConvergenceWarning(FdtoolWarning):
+    """An iterative estimator stopped without meeting its convergence criteria."""

@@ -1,0 +1,288 @@
+"""Analysis settings: one frozen dataclass per stage, read from TOML, overridable.
+
+A settings file has one table per stage::
+
+    [resample]
+    rate_hz = 50.0
+    [maneuvers]
+    window_s = 4.0
+    [estimation]
+    methods = ["ee", "fd"]
+
+Keys are checked: a misspelt key is a :class:`ConfigError` naming it.  Values
+with human units carry a suffix (``window_s``, ``freq_max_hz``).  Settings are
+immutable and passed down explicitly; :meth:`Settings.hash` identifies them in
+every output.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from ._toml import load_toml
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ResampleSettings:
+    """Putting canonical channels on one time base.
+
+    Attributes
+    ----------
+    rate_hz : float
+        Analysis sample rate, Hz; 0 takes the rate of the fastest required channel
+        (capped at ``max_rate_hz``).
+    max_rate_hz : float
+        Upper limit of the automatic rate, Hz.
+    method : str
+        Interpolation: ``linear`` (default), ``previous``, ``nearest``, ``cubic``.
+    band_hz : float
+        Highest frequency of interest, Hz; channels slower than 5× this are warned about.
+    """
+
+    rate_hz: float = 0.0
+    max_rate_hz: float = 100.0
+    method: str = "linear"
+    band_hz: float = 3.0
+
+
+@dataclass(frozen=True)
+class CompatSettings:
+    """Data compatibility (kinematic reconstruction).
+
+    Attributes
+    ----------
+    enabled : bool
+        Run the stage.
+    estimate : tuple of str
+        Instrument errors to estimate (``ax_bias``, ``q_bias``, ``alpha_scale``, ``alpha_bias``,
+        ``V_bias``...); empty means the default set for the channels present.
+    apply : bool
+        Hand the corrected flight to later stages.
+    max_iter : int
+        Iteration limit of the Gauss–Newton / Levenberg–Marquardt search.
+    tol : float
+        Relative change of the cost that ends the search.
+    wind : bool
+        Estimate a constant wind.
+    delays : bool
+        Estimate time delays of the air-data channels.
+    """
+
+    enabled: bool = True
+    estimate: tuple[str, ...] = ()
+    apply: bool = True
+    max_iter: int = 50
+    tol: float = 1e-8
+    wind: bool = False
+    delays: bool = False
+
+
+@dataclass(frozen=True)
+class ManeuverSettings:
+    """Maneuver detection and rating (seed 002 §2.1.3 tuning parameters).
+
+    Attributes
+    ----------
+    window_s, step_s : float
+        Sliding-window length and step, s.
+    snr_usable, snr_good : float
+        Signal-to-noise thresholds for "usable" and "good".
+    corr_threshold : float
+        Regressor |r| above which a pair is collinear.
+    power_threshold : float
+        Fraction of the window's input power that must lie in the modal band.
+    band_hz : tuple of float
+        Band of the aircraft's modes, Hz.
+    min_duration_s : float
+        Shortest maneuver kept, s.
+    merge_gap_s : float
+        Passing windows closer than this are merged, s.
+    segments : tuple of (float, float)
+        Manual segments (s from the flight start); when given they replace detection.
+    """
+
+    window_s: float = 4.0
+    step_s: float = 0.5
+    snr_usable: float = 3.0
+    snr_good: float = 10.0
+    corr_threshold: float = 0.9
+    power_threshold: float = 0.5
+    band_hz: tuple[float, float] = (0.1, 3.0)
+    min_duration_s: float = 2.0
+    merge_gap_s: float = 1.0
+    segments: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class EstimationSettings:
+    """Parameter estimation.
+
+    Attributes
+    ----------
+    methods : tuple of str
+        ``ee`` (time-domain equation error) and/or ``fd`` (frequency-domain regression).
+    confidence : float
+        Confidence level of the intervals.
+    cov_type : str
+        Standard error the intervals use: ``colored`` (coloured-residual corrected,
+        default) or ``conventional``.
+    freq_min_hz, freq_max_hz, freq_step_hz : float
+        Frequencies of the Fourier transform for the frequency-domain method, Hz.
+    models : tuple of str
+        Models to fit (names of default or configured models); empty = the defaults
+        for the axes that were excited.
+    stepwise : bool
+        Choose the model structure by stepwise regression.
+    smoothing : str
+        Differentiation for angular accelerations: ``fourier`` (global Fourier
+        smoothing, default) or ``savgol``.
+    """
+
+    methods: tuple[str, ...] = ("ee", "fd")
+    confidence: float = 0.95
+    cov_type: str = "colored"
+    freq_min_hz: float = 0.1
+    freq_max_hz: float = 2.0
+    freq_step_hz: float = 0.02
+    models: tuple[str, ...] = ()
+    stepwise: bool = False
+    smoothing: str = "fourier"
+
+
+@dataclass(frozen=True)
+class ReportSettings:
+    """Outputs.
+
+    Attributes
+    ----------
+    figures : bool
+        Write PNG figures.
+    html : bool
+        Write ``report.html``.
+    dpi : int
+        Figure resolution.
+    """
+
+    figures: bool = True
+    html: bool = True
+    dpi: int = 100
+
+
+@dataclass(frozen=True)
+class Settings:
+    """All analysis settings."""
+
+    resample: ResampleSettings = field(default_factory=ResampleSettings)
+    compat: CompatSettings = field(default_factory=CompatSettings)
+    maneuvers: ManeuverSettings = field(default_factory=ManeuverSettings)
+    estimation: EstimationSettings = field(default_factory=EstimationSettings)
+    report: ReportSettings = field(default_factory=ReportSettings)
+
+    @classmethod
+    def from_toml(cls, path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> "Settings":
+        """Read a settings file (or the defaults when ``path`` is None) and apply overrides.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            TOML file with one table per stage.
+        overrides : mapping, optional
+            Dotted keys (``"estimation.methods"``) or nested tables, applied last.
+        """
+        d = load_toml(path, "settings") if path else {}
+        return cls.from_dict(d, where=str(path) if path else "settings", overrides=overrides)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "settings",
+                  overrides: Mapping[str, Any] | None = None) -> "Settings":
+        """Build from nested tables; see :meth:`from_toml`."""
+        merged: dict[str, dict[str, Any]] = {}
+        for k, v in d.items():
+            if not isinstance(v, Mapping):
+                raise ConfigError(f"{where}: top-level key {k!r} must be a table such as [estimation]")
+            merged[k] = dict(v)
+        for k, v in (overrides or {}).items():
+            if isinstance(v, Mapping):
+                merged.setdefault(k, {}).update(v)
+            else:
+                sec, _, key = k.partition(".")
+                if not key:
+                    raise ConfigError(f"settings override {k!r} must be 'section.key'")
+                merged.setdefault(sec, {})[key] = v
+        sections = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = set(merged) - set(sections)
+        if unknown:
+            raise ConfigError(f"{where}: unknown section(s) {', '.join(sorted(unknown))} "
+                              f"(known: {', '.join(sections)})")
+        kw = {}
+        for name, f in sections.items():
+            sec_type = f.default_factory()  # type: ignore[misc]
+            kw[name] = _build(type(sec_type), merged.get(name, {}), f"{where}: [{name}]")
+        return cls(**kw)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable nested form."""
+        return json.loads(json.dumps(dataclasses.asdict(self)))
+
+    def hash(self) -> str:
+        """sha256 (hex, first 16 characters) of the canonical JSON form."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+    def replace(self, **sections: Any) -> "Settings":
+        """A copy with whole sections replaced."""
+        return dataclasses.replace(self, **sections)
+
+
+def _coerce(value: Any, tp: Any, where: str, key: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    try:
+        if tp is bool:
+            if not isinstance(value, bool):
+                raise TypeError
+            return value
+        if tp is int:
+            if isinstance(value, bool) or float(value) != int(value):
+                raise TypeError
+            return int(value)
+        if tp is float:
+            if isinstance(value, bool):
+                raise TypeError
+            return float(value)
+        if tp is str:
+            if not isinstance(value, str):
+                raise TypeError
+            return value
+        if origin is tuple:
+            if isinstance(value, str) or not hasattr(value, "__iter__"):
+                value = [value]
+            items = list(value)
+            if len(args) == 2 and args[1] is Ellipsis:
+                return tuple(_coerce(x, args[0], where, key) for x in items)
+            if len(items) != len(args):
+                raise TypeError
+            return tuple(_coerce(x, a, where, key) for x, a in zip(items, args))
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}: {key} = {value!r} is not a valid {_tname(tp)}") from None
+    return value
+
+
+def _tname(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _build(cls: type, d: Mapping[str, Any], where: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(d) - names
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(names))})")
+    return cls(**{k: _coerce(v, hints[k], where, k) for k, v in d.items()})

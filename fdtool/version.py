@@ -1,0 +1,3 @@
+"""fdtool's version (one place; pyproject reads the same number)."""
+
+__version__ = "0.1.0"
