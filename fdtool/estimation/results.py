@@ -1,0 +1,241 @@
+"""Estimation results: :class:`DerivativeTable` and :class:`EstimationResult`.
+
+Immutable; every estimator (equation error, frequency domain, ...) returns these.
+Both the conventional standard error and the coloured-residual corrected one are
+kept; ``stderr`` is the one the intervals use (``cov_type``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+TABLE_COLUMNS = (
+    "model", "parameter", "value", "stderr", "stderr_conventional", "ci_low", "ci_high",
+    "confidence", "method", "unit",
+)
+
+
+def _ro(a: Any, ndim: int) -> np.ndarray:
+    arr = np.array(a, dtype=np.float64, ndmin=ndim)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class DerivativeTable:
+    """Estimated parameters with standard errors and covariance.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameter names (``Cm_alpha``, ``M_q``...).
+    values : numpy.ndarray
+        Estimates.
+    stderr : numpy.ndarray
+        Standard errors the intervals use (see ``cov_type``).
+    stderr_conventional : numpy.ndarray
+        Conventional standard errors, sqrt(diag(s² (XᵀX)⁻¹)).
+    cov : numpy.ndarray
+        Covariance matrix matching ``stderr``.
+    dof : int
+        Residual degrees of freedom (``N - n_parameters``); the intervals use the
+        Student t distribution with ``dof`` (normal when ``dof`` is 0 or very large).
+    confidence : float
+        Confidence level of the intervals (0.95 by default).
+    method : str
+        ``"ee"`` (equation error, time domain), ``"fd"`` (frequency domain), ...
+    cov_type : str
+        ``"colored"`` or ``"conventional"``: which covariance ``stderr`` and ``cov`` are.
+    units : tuple of str
+        Unit of each parameter (``"1/rad"``, ``"1"``, ``"1/s"``...).
+    model : str
+        Model name (``"Cm"``, ``"CZ"``, ``"q_dot"``...).
+    """
+
+    names: tuple[str, ...]
+    values: np.ndarray
+    stderr: np.ndarray
+    stderr_conventional: np.ndarray
+    cov: np.ndarray
+    dof: int
+    confidence: float = 0.95
+    method: str = "ee"
+    cov_type: str = "colored"
+    units: tuple[str, ...] = ()
+    model: str = ""
+
+    def __post_init__(self) -> None:
+        n = len(self.names)
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "values", _ro(self.values, 1))
+        object.__setattr__(self, "stderr", _ro(self.stderr, 1))
+        object.__setattr__(self, "stderr_conventional", _ro(self.stderr_conventional, 1))
+        object.__setattr__(self, "cov", _ro(self.cov, 2) if n else np.zeros((0, 0)))
+        units = tuple(self.units) if self.units else ("",) * n
+        object.__setattr__(self, "units", units)
+        for k in ("values", "stderr", "stderr_conventional"):
+            if getattr(self, k).shape != (n,):
+                raise ValueError(f"DerivativeTable.{k} has shape {getattr(self, k).shape}, expected ({n},)")
+        if self.cov.shape != (n, n):
+            raise ValueError(f"DerivativeTable.cov has shape {self.cov.shape}, expected ({n}, {n})")
+        if len(units) != n:
+            raise ValueError("DerivativeTable.units must match names")
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names
+
+    def index(self, name: str) -> int:
+        """Position of parameter ``name``."""
+        return self.names.index(name)
+
+    def value(self, name: str) -> float:
+        """Estimate of parameter ``name``."""
+        return float(self.values[self.index(name)])
+
+    def se(self, name: str) -> float:
+        """Standard error (the one the intervals use) of parameter ``name``."""
+        return float(self.stderr[self.index(name)])
+
+    @property
+    def t_quantile(self) -> float:
+        """Two-sided quantile of the interval (Student t with ``dof``, normal if ``dof`` ≤ 0)."""
+        a = 0.5 * (1.0 + self.confidence)
+        return float(stats.t.ppf(a, self.dof)) if self.dof > 0 else float(stats.norm.ppf(a))
+
+    def conf_int(self) -> np.ndarray:
+        """Confidence intervals, ``(n, 2)`` array of ``[low, high]``."""
+        h = self.t_quantile * self.stderr
+        return np.column_stack([self.values - h, self.values + h])
+
+    @property
+    def correlation(self) -> np.ndarray:
+        """Parameter correlation matrix from ``cov``."""
+        d = np.sqrt(np.clip(np.diag(self.cov), 0, None))
+        d = np.where(d > 0, d, 1.0)
+        return self.cov / np.outer(d, d)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per parameter with the columns of :data:`TABLE_COLUMNS`."""
+        ci = self.conf_int() if len(self) else np.zeros((0, 2))
+        return pd.DataFrame({
+            "model": [self.model] * len(self),
+            "parameter": list(self.names),
+            "value": self.values,
+            "stderr": self.stderr,
+            "stderr_conventional": self.stderr_conventional,
+            "ci_low": ci[:, 0],
+            "ci_high": ci[:, 1],
+            "confidence": [self.confidence] * len(self),
+            "method": [self.method] * len(self),
+            "unit": list(self.units),
+        }, columns=list(TABLE_COLUMNS))
+
+
+@dataclass(frozen=True)
+class EstimationResult:
+    """The outcome of fitting one model by one method.
+
+    Attributes
+    ----------
+    model : str
+        Model name (the output it explains: ``"Cm"``, ``"CZ"``, ``"Cl"``, ``"q_dot"``...).
+    method : str
+        ``"ee"`` or ``"fd"`` (or another estimator's short name).
+    table : DerivativeTable
+        The estimates.
+    fit : mapping
+        Fit statistics: ``r2``, ``s`` (fit error), ``pse`` (predicted squared error),
+        ``condition_number``, ``n`` (data points), ``dof``, and anything method-specific.
+    time : numpy.ndarray or None
+        Times of the fitted samples (time domain), s.
+    frequency_hz : numpy.ndarray or None
+        Frequencies of the fit (frequency domain), Hz.
+    measured, modelled : numpy.ndarray
+        The output and the model's prediction at those points (complex for the
+        frequency domain).
+    regressors : tuple of str
+        Regressor names in the order of the table.
+    correlation : numpy.ndarray
+        Regressor correlation matrix.
+    segments : tuple of (float, float)
+        Time ranges (s) the fit used.
+    warnings : tuple of str
+        "This result may be wrong" messages (collinearity, poor determination, poor fit).
+    steps : tuple of mapping
+        Stepwise-regression steps, when the structure was chosen that way.
+    extra : mapping
+        Method-specific extras (estimate histories of the recursive transform...).
+    """
+
+    model: str
+    method: str
+    table: DerivativeTable
+    fit: Mapping[str, float] = field(default_factory=dict)
+    time: np.ndarray | None = None
+    frequency_hz: np.ndarray | None = None
+    measured: np.ndarray | None = None
+    modelled: np.ndarray | None = None
+    regressors: tuple[str, ...] = ()
+    correlation: np.ndarray | None = None
+    segments: tuple[tuple[float, float], ...] = ()
+    warnings: tuple[str, ...] = ()
+    steps: tuple[Mapping[str, Any], ...] = ()
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def residuals(self) -> np.ndarray | None:
+        """``measured - modelled``."""
+        if self.measured is None or self.modelled is None:
+            return None
+        return np.asarray(self.measured) - np.asarray(self.modelled)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The derivative table as a DataFrame (see :meth:`DerivativeTable.to_frame`)."""
+        return self.table.to_frame()
+
+    def summary(self) -> str:
+        """A fixed-width text table of the estimates and fit statistics."""
+        t = self.table
+        ci = t.conf_int() if len(t) else np.zeros((0, 2))
+        lines = [
+            f"{self.model} by {self.method} ({t.cov_type} standard errors, {t.confidence:.0%} intervals)",
+            f"{'parameter':<16}{'value':>12}{'stderr':>12}{'conv. se':>12}{'ci_low':>12}{'ci_high':>12}",
+        ]
+        for i, n in enumerate(t.names):
+            lines.append(f"{n:<16}{t.values[i]:>12.5g}{t.stderr[i]:>12.3g}{t.stderr_conventional[i]:>12.3g}"
+                         f"{ci[i, 0]:>12.5g}{ci[i, 1]:>12.5g}")
+        stats_ = ", ".join(f"{k} = {v:.4g}" for k, v in self.fit.items() if isinstance(v, (int, float)))
+        if stats_:
+            lines.append(stats_)
+        lines.extend(f"warning: {w}" for w in self.warnings)
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (table rows and fit statistics)."""
+        return {
+            "model": self.model,
+            "method": self.method,
+            "cov_type": self.table.cov_type,
+            "parameters": self.to_frame().to_dict(orient="records"),
+            "fit": {k: (float(v) if isinstance(v, (int, float, np.floating, np.integer)) else v)
+                    for k, v in self.fit.items()},
+            "segments": [list(s) for s in self.segments],
+            "warnings": list(self.warnings),
+            "steps": [dict(s) for s in self.steps],
+        }
+
+
+def results_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
+    """All results' tables stacked (one row per model, method and parameter)."""
+    frames = [r.to_frame() for r in results]
+    if not frames:
+        return pd.DataFrame(columns=list(TABLE_COLUMNS))
+    return pd.concat(frames, ignore_index=True)
