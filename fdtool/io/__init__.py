@@ -1,0 +1,213 @@
+"""Readers and writers behind :func:`read` and :func:`write`.
+
+The format of a log is chosen by explicit name, then by the file suffix, then by
+the file's first bytes (magic).  Every reader returns a
+:class:`~fdtool.flight.FlightData` with times in float64 seconds from the
+earliest sample of the file and ``meta`` keys ``format``, ``path``, ``sha256``,
+``start_time_ns`` and ``flight_id``; the ``read`` step is in its history.
+
+Optional formats import their libraries lazily (pyulog for ULog, pymavlink for
+DataFlash, mcap_ros2 / mcap_protobuf for MCAP messages that need them) and say
+which extra to install when one is missing.
+"""
+
+from __future__ import annotations
+
+import glob as _glob
+import importlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from ..errors import ReaderError
+from ..flight import FlightData
+from ._common import sha256_file
+
+
+@dataclass(frozen=True)
+class Format:
+    """One log format.
+
+    Attributes
+    ----------
+    name : str
+        Format name (``format=`` of :func:`read` / :func:`write`).
+    suffixes : tuple of str
+        File suffixes (lowercase, with the dot).
+    magic : tuple of bytes
+        Possible first bytes of a file.
+    reader : str
+        ``"module:function"`` of the reader (imported on use).
+    writer : str or None
+        ``"module:function"`` of the writer, if the format can be written.
+    """
+
+    name: str
+    suffixes: tuple[str, ...]
+    magic: tuple[bytes, ...]
+    reader: str
+    writer: str | None = None
+
+    def _load(self, target: str) -> Callable[..., Any]:
+        mod, _, attr = target.partition(":")
+        return getattr(importlib.import_module(mod), attr)
+
+
+#: format name -> :class:`Format`
+FORMATS: dict[str, Format] = {
+    "mcap": Format("mcap", (".mcap",), (b"\x89MCAP",), "fdtool.io.mcap:read_mcap", "fdtool.io.mcap:write_mcap"),
+    "parquet": Format("parquet", (".parquet", ".pq"), (b"PAR1",), "fdtool.io.parquet:read_parquet",
+                      "fdtool.io.parquet:write_parquet"),
+    "ulog": Format("ulog", (".ulg", ".ulog"), (b"ULog\x01\x12\x35",), "fdtool.io.ulog:read_ulog"),
+    "dataflash": Format("dataflash", (".bin",), (b"\xa3\x95\x80",), "fdtool.io.dataflash:read_dataflash"),
+    "csv": Format("csv", (".csv", ".tsv", ".txt"), (), "fdtool.io.csv:read_csv", "fdtool.io.csv:write_csv"),
+}
+
+
+def _sniff(path: Path) -> str | None:
+    """Format from the first bytes of ``path`` (None when nothing matches)."""
+    with open(path, "rb") as f:
+        head = f.read(64)
+    for fmt in FORMATS.values():
+        if any(head.startswith(m) for m in fmt.magic):
+            return fmt.name
+    # text with a delimiter in its first line: a CSV/TSV
+    try:
+        first = head.decode("utf-8").splitlines()[0] if head else ""
+    except UnicodeDecodeError:
+        return None
+    if any(d in first for d in (",", "\t", ";")):
+        return "csv"
+    return None
+
+
+def _expand(path: Any) -> list[Path] | None:
+    """A list of files for a multi-file flight (list, glob pattern), or None for one path."""
+    if isinstance(path, (list, tuple)):
+        if not path:
+            raise ReaderError("read: empty list of files")
+        return [Path(p) for p in path]
+    s = str(path)
+    if any(ch in s for ch in "*?[") and not Path(s).exists():
+        hits = sorted(_glob.glob(s))
+        if not hits:
+            raise ReaderError(f"{s}: no files match")
+        return [Path(h) for h in hits]
+    return None
+
+
+def detect_format(path: str | Path, format: str | None = None) -> str:  # noqa: A002
+    """The format name :func:`read` would use for ``path``.
+
+    Raises
+    ------
+    ReaderError
+        Missing or empty file, unknown explicit format, or a file nobody recognises.
+    """
+    p = Path(path)
+    if format is not None:
+        if format not in FORMATS:
+            raise ReaderError(f"{p}: unknown format {format!r} (known: {', '.join(FORMATS)})")
+        return format
+    if not p.exists():
+        raise ReaderError(f"{p}: no such file")
+    if p.is_dir():
+        if any(q.suffix.lower() in (".csv", ".tsv") for q in p.iterdir()):
+            return "csv"
+        raise ReaderError(f"{p}: is a directory, not a log file (and holds no CSV files to read as one flight)")
+    suffix = p.suffix.lower()
+    for fmt in FORMATS.values():
+        if suffix in fmt.suffixes:
+            return fmt.name
+    if p.stat().st_size == 0:
+        raise ReaderError(f"{p}: empty file")
+    sniffed = _sniff(p)
+    if sniffed is None:
+        raise ReaderError(f"{p}: unknown format (suffix {suffix or 'none'!r}, unrecognised content); "
+                          f"give format= one of {', '.join(FORMATS)}")
+    return sniffed
+
+
+def read(path: str | Path | Sequence[str | Path], format: str | None = None, **options: Any) -> FlightData:  # noqa: A002
+    """Read a flight log.
+
+    Parameters
+    ----------
+    path : str, Path or sequence of them
+        A log file; for CSV also a folder, a glob pattern or a list of files that
+        together make one flight (one file per topic, each on its own time base).
+    format : str, optional
+        One of :data:`FORMATS` (``"csv"``, ``"parquet"``, ``"mcap"``, ``"ulog"``,
+        ``"dataflash"``); by default from the suffix, then the magic bytes.
+    **options
+        Reader options (see each reader, e.g. ``time_column=`` for CSV,
+        ``time_source="header"|"log"`` and ``topics=`` for MCAP).
+
+    Returns
+    -------
+    FlightData
+        Source names and units as logged; times in float64 s from the flight start.
+
+    Raises
+    ------
+    ReaderError
+        One line naming the file: missing, unknown format, empty, corrupt.
+    """
+    files = _expand(path)
+    if files is not None:
+        fmt = format or detect_format(files[0])
+        if fmt != "csv":
+            if len(files) == 1:
+                return read(files[0], format=fmt, **options)
+            raise ReaderError(f"{files[0]}: only CSV flights can be read from several files (format {fmt!r})")
+        from .csv import read_csv
+
+        return read_csv(files, **options)
+    p = Path(path)
+    fmt = detect_format(p, format)
+    if not p.exists():
+        raise ReaderError(f"{p}: no such file")
+    if p.is_dir() and fmt != "csv":
+        raise ReaderError(f"{p}: is a directory, not a log file")
+    reader = FORMATS[fmt]._load(FORMATS[fmt].reader)
+    return reader(p, **options)
+
+
+def write(flight: FlightData, path: str | Path, format: str | None = None, **options: Any) -> Path:  # noqa: A002
+    """Write a flight atomically.
+
+    Parameters
+    ----------
+    flight : FlightData
+        The flight (channels may be on different time bases).
+    path : str or Path
+        Output file; an existing file is replaced only with ``overwrite=True``.
+    format : {"csv", "parquet", "mcap"}, optional
+        By default from the suffix.
+    **options
+        ``overwrite=False`` and writer options.
+
+    Returns
+    -------
+    Path
+        The written file.  ``read(write(f, p))`` gives back the names, units and values.
+    """
+    p = Path(path)
+    if format is None:
+        suffix = p.suffix.lower()
+        format = next((f.name for f in FORMATS.values() if suffix in f.suffixes and f.writer), None)
+        if format is None:
+            raise ReaderError(f"{p}: cannot tell the output format from suffix {suffix!r}; give format=")
+    if format not in FORMATS or FORMATS[format].writer is None:
+        writable = [f.name for f in FORMATS.values() if f.writer]
+        raise ReaderError(f"{p}: cannot write format {format!r} (writable: {', '.join(writable)})")
+    overwrite = bool(options.pop("overwrite", False))
+    if p.exists() and not overwrite:
+        raise ReaderError(f"{p}: exists; pass overwrite=True (--overwrite) to replace it")
+    if p.is_dir():
+        raise ReaderError(f"{p}: is a directory")
+    writer = FORMATS[format]._load(FORMATS[format].writer)  # type: ignore[arg-type]
+    return writer(flight, p, **options)
+
+
+__all__ = ["FORMATS", "Format", "detect_format", "read", "write", "sha256_file"]

@@ -1,0 +1,219 @@
+"""Helpers shared by the readers: time bases, channel assembly, warnings.
+
+Readers collect *raw* channels (sample times as integer nanoseconds or float
+seconds in the log's own clock, values, unit) and hand them to
+:func:`build_flight`, which puts every channel on float64 seconds from the
+flight start (the earliest sample of the file) so that all formats agree.
+Integer clocks are subtracted in integer arithmetic first: epoch nanoseconds
+(~1.5e18) do not fit a float64 mantissa, their differences do.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from ..errors import DataQualityWarning, ReaderError
+from ..flight import Channel, FlightData, ProcessingStep
+
+#: epoch nanoseconds below this are not a plausible wall clock (before 2001-09-09)
+EPOCH_NS_MIN = 1_000_000_000 * 1_000_000_000
+
+
+@dataclass
+class RawChannel:
+    """A channel as found in the log, before the common time base.
+
+    Attributes
+    ----------
+    name : str
+        Source name.
+    time : numpy.ndarray
+        Sample times: int64 nanoseconds (``time_unit="ns"``) or float64 seconds.
+    values : numpy.ndarray
+        Samples (converted to float64 by :func:`build_flight`).
+    unit : str
+        Unit as written in the log ("" when unknown).
+    meta : dict
+        Format extras for :attr:`fdtool.flight.Channel.meta`.
+    """
+
+    name: str
+    time: np.ndarray
+    values: np.ndarray
+    unit: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def sha256_file(path: str | Path) -> str:
+    """SHA-256 hex digest of a file's bytes.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    str
+        64 lowercase hex digits.
+    """
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def check_time(t: np.ndarray, where: str) -> np.ndarray | None:
+    """Check a time column; return the index that sorts it and drops duplicates, or None if clean.
+
+    Decreasing or repeated stamps can still be used (a logger that re-sent a
+    sample, records flushed out of order): they are sorted (stable) and repeats
+    dropped, keeping the last sample at a stamp, with a
+    :class:`DataQualityWarning` naming ``where``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (any numeric dtype), finite.
+    where : str
+        File / channel for the warning.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        Index array to apply to times and values, or None when ``t`` is already
+        strictly increasing.
+    """
+    if t.size < 2:
+        return None
+    d = np.diff(t)
+    if np.all(d > 0):
+        return None
+    n_back = int(np.count_nonzero(d < 0))
+    order = np.argsort(t, kind="stable")
+    ts = t[order]
+    keep = np.r_[ts[1:] != ts[:-1], True]  # last of each run of equal stamps
+    n_dup = int(keep.size - np.count_nonzero(keep))
+    parts = []
+    if n_back:
+        parts.append(f"{n_back} decreasing timestamp(s) (sorted)")
+    if n_dup:
+        parts.append(f"{n_dup} duplicate timestamp(s) (dropped, last kept)")
+    warnings.warn(f"{where}: {' and '.join(parts)}", DataQualityWarning, stacklevel=3)
+    return order[keep]
+
+
+def build_flight(
+    raw: Iterable[RawChannel],
+    *,
+    fmt: str,
+    path: str | Path,
+    sha256: str,
+    time_unit: str = "ns",
+    epoch: bool = False,
+    extras: Mapping[str, Any] | None = None,
+    options: Mapping[str, Any] | None = None,
+    flight_id: str | None = None,
+    start_time_ns: int | None = None,
+) -> FlightData:
+    """Assemble a :class:`FlightData` on the common time base.
+
+    Parameters
+    ----------
+    raw : iterable of RawChannel
+        Channels with times in the log's clock.
+    fmt : str
+        Format name for ``meta["format"]``.
+    path : str or Path
+        Source file (or folder / first file of a multi-file flight).
+    sha256 : str
+        Digest of the source.
+    time_unit : {"ns", "s"}
+        Unit of the raw times: int64 ns or float64 s.
+    epoch : bool
+        True when the raw clock is the Unix epoch, so ``start_time_ns`` is known.
+    extras : mapping, optional
+        Format extras, stored under ``meta[fmt]``.
+    options : mapping, optional
+        Reader options (recorded in the ``read`` processing step).
+    flight_id : str, optional
+        Defaults to the file stem.
+    start_time_ns : int, optional
+        Epoch ns of t = 0 when known by other means (overrides ``epoch``).
+
+    Returns
+    -------
+    FlightData
+        Times in float64 s from the earliest sample of the file.
+    """
+    raw = [r for r in raw]
+    firsts = [r.time[0] for r in raw if r.time.size]
+    chans = []
+    if time_unit == "ns":
+        t0 = int(min(int(x) for x in firsts)) if firsts else 0
+        for r in raw:
+            t = (np.asarray(r.time, dtype=np.int64) - np.int64(t0)).astype(np.float64) * 1e-9
+            chans.append(Channel(r.name, t, np.asarray(r.values, dtype=np.float64), r.unit, meta=r.meta))
+        t0_ns = t0 if (epoch and firsts) else None
+    elif time_unit == "s":
+        t0f = float(min(float(x) for x in firsts)) if firsts else 0.0
+        for r in raw:
+            t = np.asarray(r.time, dtype=np.float64) - t0f
+            chans.append(Channel(r.name, t, np.asarray(r.values, dtype=np.float64), r.unit, meta=r.meta))
+        t0_ns = int(round(t0f * 1e9)) if (epoch and firsts) else None
+    else:  # pragma: no cover - programming error
+        raise ValueError(time_unit)
+    if start_time_ns is not None:
+        t0_ns = int(start_time_ns)
+    p = Path(path)
+    meta: dict[str, Any] = {
+        "format": fmt,
+        "path": str(p),
+        "sha256": sha256,
+        "start_time_ns": t0_ns,
+        "flight_id": flight_id or p.name.split(".")[0],
+        fmt: dict(extras or {}),
+    }
+    step = ProcessingStep("read", {"format": fmt, "path": str(p), "sha256": sha256,
+                                   "options": {k: _jsonable(v) for k, v in (options or {}).items()}})
+    return FlightData(chans, meta, (step,))
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, (str, int, float, bool)) or v is None:
+        return v
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    return str(v)
+
+
+def require_file(path: Path) -> Path:
+    """Check that ``path`` is an existing, non-empty regular file (one-line ReaderError otherwise)."""
+    if not path.exists():
+        raise ReaderError(f"{path}: no such file")
+    if path.is_dir():
+        raise ReaderError(f"{path}: is a directory, not a log file")
+    if path.stat().st_size == 0:
+        raise ReaderError(f"{path}: empty file")
+    return path
+
+
+def lazy_import(module: str, extra: str, path: Path | str, what: str) -> Any:
+    """Import an optional module or raise a ReaderError naming the extra to install."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise ReaderError(
+            f"{path}: reading {what} needs the '{extra}' extra: pip install 'fdtool[{extra}]'"
+        ) from None

@@ -1,0 +1,163 @@
+"""Parquet reader and writer (wide tables).
+
+Units come from each field's metadata (key ``unit``), else from a
+``name [unit]`` column name.  The writer stores units in field metadata and the
+flight's ``meta`` (JSON) in the schema metadata under ``fdtool``; nulls mean
+"no sample", so flights with several time bases are stored on the union of
+their times and read back per channel.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ReaderError
+from ..flight import FlightData
+from ._common import RawChannel, build_flight, check_time, require_file, sha256_file
+from .csv import TIME_NAMES, _NAME_UNIT, _time_scale, _to_ns, _wide, split_header
+
+
+def read_parquet(path: str | Path, time_column: str | None = None) -> FlightData:
+    """Read a wide Parquet table.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    time_column : str, optional
+        Name of the time column (default: the first of the CSV reader's time names).
+
+    Returns
+    -------
+    FlightData
+        Numeric columns as channels, nulls dropped per column; ``meta["parquet"]``
+        holds the schema metadata written by fdtool (``fdtool_meta``) when present.
+
+    Raises
+    ------
+    ReaderError
+        Not a Parquet file, no time column.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    p = require_file(Path(path))
+    where = str(p)
+    try:
+        table = pq.read_table(p)
+    except (pa.ArrowInvalid, OSError) as e:
+        raise ReaderError(f"{where}: not a readable Parquet file ({str(e).splitlines()[0]})") from None
+    schema = table.schema
+    stored: dict[str, Any] = {}
+    if schema.metadata and b"fdtool" in schema.metadata:
+        try:
+            stored = json.loads(schema.metadata[b"fdtool"])
+        except ValueError:
+            stored = {}
+    names, units = [], []
+    for fld in schema:
+        n, u = split_header(fld.name)
+        md = fld.metadata or {}
+        if b"unit" in md:
+            u = md[b"unit"].decode("utf-8")
+        names.append(n)
+        units.append(u)
+    keys = [n.strip().lower().replace(" ", "") for n in names]
+    if time_column is not None:
+        tn = split_header(time_column)[0]
+        if tn not in names:
+            raise ReaderError(f"{where}: time_column {time_column!r} not found")
+        ti = names.index(tn)
+    else:
+        ti = next((keys.index(k) for k in TIME_NAMES if k in keys), None)
+        if ti is None:
+            raise ReaderError(f"{where}: no time column (looked for {', '.join(TIME_NAMES[:5])}, ...); give time_column=")
+    tcol = table.column(ti)
+    if not (pa.types.is_integer(tcol.type) or pa.types.is_floating(tcol.type) or pa.types.is_timestamp(tcol.type)):
+        raise ReaderError(f"{where}: time column {schema[ti].name!r} is not numeric ({tcol.type})")
+    if pa.types.is_timestamp(tcol.type):
+        t_ns = tcol.cast(pa.timestamp("ns")).cast(pa.int64()).to_numpy(zero_copy_only=False)
+        tunit, epoch = "ns", True
+    else:
+        tv = tcol.to_numpy(zero_copy_only=False)
+        if tv.dtype.kind == "f" and not np.all(np.isfinite(tv)):
+            raise ReaderError(f"{where}: time column {schema[ti].name!r} has missing or non-finite values")
+        tunit, epoch = _time_scale(keys[ti], units[ti] or _NAME_UNIT.get(keys[ti], ""), tv.astype(np.float64), where)
+        t_ns = _to_ns(tv, tunit)
+    order = check_time(t_ns, f"{where}: time column {schema[ti].name!r}")
+    raw: list[RawChannel] = []
+    skipped = []
+    for i, (n, u) in enumerate(zip(names, units)):
+        if i == ti:
+            continue
+        col = table.column(i)
+        if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type) or pa.types.is_boolean(col.type)):
+            skipped.append(n)
+            continue
+        v = col.cast(pa.float64()).to_numpy(zero_copy_only=False)
+        t = t_ns
+        if order is not None:
+            v, t = v[order], t_ns[order]
+        ok = np.isfinite(v)
+        if not ok.all():
+            v, t = v[ok], t[ok]
+        raw.append(RawChannel(n, t, v, u, {}))
+    if skipped:
+        import warnings
+
+        from ..errors import DataQualityWarning
+
+        warnings.warn(f"{where}: {len(skipped)} non-numeric column(s) skipped: {', '.join(skipped[:6])}",
+                      DataQualityWarning, stacklevel=2)
+    start = stored.get("start_time_ns") if not epoch else None
+    return build_flight(raw, fmt="parquet", path=p, sha256=sha256_file(p), time_unit="ns", epoch=epoch,
+                        extras={"fdtool_meta": stored, "skipped": skipped, "time_column": schema[ti].name},
+                        options={"time_column": time_column}, start_time_ns=start)
+
+
+def write_parquet(flight: FlightData, path: Path, compression: str = "zstd") -> Path:
+    """Write a flight as a wide Parquet table (atomically).
+
+    Parameters
+    ----------
+    flight : FlightData
+        The flight; channels on different time bases are stored on the union of
+        their times with nulls where a channel has no sample.
+    path : Path
+        Output file.
+    compression : str
+        Parquet codec (``"zstd"``, ``"snappy"``, ``"none"``).
+
+    Returns
+    -------
+    Path
+        ``path``.  Column ``time`` (unit ``s``) and one float64 column per
+        channel, its unit in the field metadata; ``meta`` in the schema metadata.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from .atomic import atomic_path
+
+    cols, times = _wide(flight)
+    fields = [pa.field("time", pa.float64(), nullable=False, metadata={"unit": "s"})]
+    arrays = [pa.array(times, type=pa.float64())]
+    for c, col in zip(flight, cols):
+        md = {"unit": c.unit}
+        if c.source and c.source != c.name:
+            md["source"] = c.source
+        if c.source_unit and c.source_unit != c.unit:
+            md["source_unit"] = c.source_unit
+        fields.append(pa.field(c.name, pa.float64(), metadata=md))
+        arrays.append(pa.array(col, type=pa.float64(), from_pandas=True))  # NaN -> null: no sample
+    meta = {k: v for k, v in flight.meta.items() if isinstance(v, (str, int, float, bool)) or v is None}
+    meta["history"] = [s.to_dict() for s in flight.history]
+    schema = pa.schema(fields, metadata={"fdtool": json.dumps(meta, default=str)})
+    table = pa.Table.from_arrays(arrays, schema=schema)
+    with atomic_path(Path(path)) as tmp:
+        pq.write_table(table, tmp, compression=None if compression == "none" else compression)
+    return Path(path)
