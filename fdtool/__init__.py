@@ -29,9 +29,22 @@ def read(path, format=None, **options):  # noqa: A002 - 'format' is the public k
     return _read(path, format=format, **options)
 
 
+def identify(path: "str | os.PathLike[str]", aircraft: "AircraftConfig | str | os.PathLike[str]",
+             settings: "Settings | str | os.PathLike[str] | None" = None,
+             out_dir: "str | os.PathLike[str] | None" = None, **kw: "object") -> "pipeline.FlightOutcome":
+    """Identify one flight: the ``fdtool identify`` pipeline from Python (see :func:`fdtool.pipeline.identify`).
+
+    Returns the :class:`~fdtool.pipeline.FlightOutcome` with the estimates (``results``),
+    maneuvers (``segments``), data-compatibility result (``compat``) and the analysed flight.
+    """
+    from .pipeline import identify as _identify
+
+    return _identify(path, aircraft, settings, out_dir, **kw)
+
+
 __all__ = [
     "AircraftConfig", "Sensor", "load_aircraft", "CANONICAL", "ChannelMap", "ChannelSpec", "apply_mapping",
     "ConfigError", "ConvergenceWarning", "DataQualityWarning", "EstimationError", "FdtoolError", "FdtoolWarning",
     "IdentifiabilityWarning", "MappingError", "ReaderError", "Channel", "FlightData", "ProcessingStep",
-    "Settings", "read", "__version__",
+    "Settings", "read", "identify", "__version__",
 ]

@@ -20,6 +20,10 @@ from ..version import __version__
 
 #: command name -> "module:attribute" (add a line here for a new command)
 COMMANDS: dict[str, str] = {
+    "identify": "fdtool.cli.identify:identify_cmd",
+    "baseline": "fdtool.cli.baseline:baseline_cmd",
+    "regress": "fdtool.cli.regress:regress_cmd",
+    "batch": "fdtool.cli.batch:batch_cmd",
 }
 
 

@@ -1,0 +1,108 @@
+"""Outputs of an identified flight: tables, figures, ``report.html``, ``outcome.json``.
+
+:func:`write_flight_outputs` writes everything into one folder (the pipeline hands
+it a temporary folder that is moved into place afterwards)::
+
+    derivatives.csv  derivatives.json  derivatives.md  maneuvers.csv  compat.json
+    outcome.json  figures/*.png  report.html
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..io.atomic import atomic_write_bytes, atomic_write_text
+from .tables import (
+    derivatives_csv,
+    derivatives_frame,
+    derivatives_json,
+    derivatives_markdown,
+    dumps_json,
+    maneuvers_csv,
+    maneuvers_frame,
+)
+
+FLIGHT_FILES = ("derivatives.csv", "derivatives.json", "derivatives.md", "maneuvers.csv", "compat.json",
+                "outcome.json", "report.html")
+
+
+def provenance(outcome: Any) -> dict[str, Any]:
+    """The provenance block written into the tables."""
+    return {
+        "fdtool_version": outcome.fdtool_version,
+        "settings_hash": outcome.settings_hash,
+        "input_sha256": outcome.input_sha256,
+        "aircraft": outcome.aircraft,
+        "aircraft_sha256": outcome.aircraft_sha256,
+    }
+
+
+def write_outcome(outcome: Any, folder: str | Path) -> Path:
+    """Write ``folder/outcome.json``."""
+    return atomic_write_text(Path(folder) / "outcome.json", dumps_json(outcome.to_dict()))
+
+
+def compat_dict(compat: Any) -> dict[str, Any]:
+    """JSON content of ``compat.json`` (``{"enabled": false}`` when the stage did not run)."""
+    if compat is None:
+        return {"enabled": False}
+    d = compat.to_dict() if hasattr(compat, "to_dict") else {"result": str(compat)}
+    return {"enabled": True, **d}
+
+
+def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircraft: Any,
+                         truth: Mapping[str, Any] | None = None, report_started: float | None = None) -> list[Path]:
+    """Write all outputs of a successful flight into ``folder``.
+
+    Parameters
+    ----------
+    outcome : FlightOutcome
+        With ``results``, ``segments``, ``compat``, ``flight``.
+    folder : path
+        Destination (created).
+    settings : Settings
+        Analysis settings (``report.figures``, ``report.html``, ``report.dpi``).
+    aircraft : AircraftConfig
+    truth : mapping, optional
+        Simulator truth, shown beside the estimates.
+    report_started : float, optional
+        ``time.perf_counter()`` when reporting began (for the timing in outcome.json).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    from .figures import make_figures
+    from .html import flight_report_context, render_flight_report
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    prov = provenance(outcome)
+    written = [
+        atomic_write_text(folder / "derivatives.csv", derivatives_csv(outcome.results)),
+        atomic_write_text(folder / "derivatives.json", derivatives_json(outcome.results, outcome.flight_id, prov)),
+        atomic_write_text(folder / "derivatives.md",
+                          derivatives_markdown(outcome.results, f"Derivatives of flight {outcome.flight_id}")),
+        atomic_write_text(folder / "maneuvers.csv", maneuvers_csv(outcome.segments)),
+        atomic_write_text(folder / "compat.json", dumps_json(compat_dict(outcome.compat))),
+    ]
+    rep = settings.report
+    figs = make_figures(outcome, truth=truth, dpi=rep.dpi) if (rep.figures or rep.html) else []
+    if rep.figures:
+        for f in figs:
+            written.append(atomic_write_bytes(folder / "figures" / f.name, f.png))
+    if rep.html:
+        ctx = flight_report_context(outcome, settings, aircraft, figs, truth)
+        written.append(atomic_write_text(folder / "report.html", render_flight_report(ctx)))
+    if report_started is not None:
+        outcome.timings["report"] = time.perf_counter() - report_started
+    written.append(write_outcome(outcome, folder))
+    return written
+
+
+__all__ = ["FLIGHT_FILES", "compat_dict", "derivatives_csv", "derivatives_frame", "derivatives_json",
+           "derivatives_markdown", "dumps_json", "maneuvers_csv", "maneuvers_frame", "provenance",
+           "write_flight_outputs", "write_outcome"]

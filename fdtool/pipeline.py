@@ -1,0 +1,685 @@
+"""The pipeline: the one place where the stages are chained.
+
+``process_flight`` runs, for one log::
+
+    read → apply_mapping → resample → compat (reconstruct) → maneuvers → estimate → report
+
+and returns a :class:`FlightOutcome`.  Every stage is called through its public
+function (docs/interfaces.md); a stage that is not installed or fails gives a
+failed outcome with a one-line message naming the stage and the file, never a
+made-up result.  ``run_batch`` runs many flights through an executor
+(:mod:`fdtool.executors`), one isolated job per flight, resumable.
+
+Outputs of a flight go to ``OUT/<flight_id>/`` through
+:func:`fdtool.io.atomic.atomic_directory`: they are written into a temporary
+folder and moved into place only when complete, so an interrupted or failed run
+leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import time
+import traceback
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+from .aircraft import AircraftConfig, load_aircraft
+from .errors import ConfigError, EstimationError, FdtoolError, MappingError, ReaderError
+from .settings import Settings
+from .version import __version__
+
+#: canonical channels every analysis needs (rates, specific forces, air data);
+#: the controls are checked separately (any of ``CONTROLS`` will do)
+REQUIRED_CHANNELS: tuple[str, ...] = ("p", "q", "r", "ax", "ay", "az", "V", "alpha")
+#: control channels, at least one of which must be present
+CONTROLS: tuple[str, ...] = ("de", "da", "dr", "de_left", "de_right", "da_left", "da_right")
+
+ProgressFn = Callable[[str], None]
+
+
+class PipelineError(FdtoolError):
+    """A pipeline stage is unavailable or failed for a flight."""
+
+
+class OutputExistsError(FdtoolError):
+    """The results folder of a flight exists and ``--overwrite`` was not given."""
+
+
+#: errors that mean "this input or this command line cannot be used" (exit status 2
+#: when every flight failed with one of them)
+INPUT_ERRORS = (ReaderError, MappingError, ConfigError, OutputExistsError)
+
+
+@dataclass
+class FlightOutcome:
+    """What happened to one flight.
+
+    Attributes
+    ----------
+    flight_id : str
+        Identifier (the name of the flight's results folder).
+    input_path : str
+        The log file.
+    status : str
+        ``"ok"``, ``"failed"`` or ``"skipped"`` (up-to-date results found by a batch).
+    error : str
+        One-line reason of a failure ("" when ok).
+    error_type : str
+        Class name of the error (``ReaderError``, ``EstimationError``, ...).
+    stage : str
+        Stage that failed ("" when ok).
+    warnings : tuple of str
+        Every "this result may be wrong" message of every stage, in order, without repeats.
+    timings : dict
+        Wall time per stage, s.
+    fdtool_version, settings_hash, input_sha256, aircraft, aircraft_sha256 : str
+        Provenance; a batch skips a flight whose previous outcome has the same ones.
+    command_line : str
+        How the run was started.
+    out_dir : str
+        The flight's results folder ("" when nothing was written).
+    results : tuple of EstimationResult
+        Estimates (empty for failed flights and for outcomes read back from disk).
+    segments : tuple
+        The maneuvers used (and rated).
+    compat : object
+        :class:`~fdtool.kinematics.CompatibilityResult` or None.
+    flight : FlightData
+        The analysed (uniform, canonical, corrected) flight, or None.
+    summary : dict
+        Short facts for reports: duration, rate, channels, maneuver counts...
+    """
+
+    flight_id: str
+    input_path: str
+    status: str
+    error: str = ""
+    error_type: str = ""
+    stage: str = ""
+    warnings: tuple[str, ...] = ()
+    timings: dict[str, float] = field(default_factory=dict)
+    fdtool_version: str = __version__
+    settings_hash: str = ""
+    input_sha256: str = ""
+    aircraft: str = ""
+    aircraft_sha256: str = ""
+    command_line: str = ""
+    out_dir: str = ""
+    results: tuple[Any, ...] = ()
+    segments: tuple[Any, ...] = ()
+    compat: Any = None
+    flight: Any = None
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True unless the flight failed."""
+        return self.status != "failed"
+
+    @property
+    def is_input_error(self) -> bool:
+        """The failure was the input's fault (unreadable, missing channels, bad config)."""
+        return self.status == "failed" and self.error_type in {e.__name__ for e in INPUT_ERRORS}
+
+    def table(self):  # -> pandas.DataFrame
+        """All estimates as one frame (see :func:`fdtool.report.tables.derivatives_frame`)."""
+        from .report.tables import derivatives_frame
+
+        if self.results:
+            return derivatives_frame(self.results)
+        if self.out_dir and (Path(self.out_dir) / "derivatives.csv").exists():
+            import pandas as pd
+
+            return pd.read_csv(Path(self.out_dir) / "derivatives.csv")
+        return derivatives_frame(())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The content of ``outcome.json`` (JSON-ready; no arrays)."""
+        return {
+            "flight_id": self.flight_id,
+            "input_path": self.input_path,
+            "status": self.status,
+            "error": self.error,
+            "error_type": self.error_type,
+            "stage": self.stage,
+            "warnings": list(self.warnings),
+            "timings_s": {k: round(float(v), 6) for k, v in self.timings.items()},
+            "fdtool_version": self.fdtool_version,
+            "settings_hash": self.settings_hash,
+            "input_sha256": self.input_sha256,
+            "aircraft": self.aircraft,
+            "aircraft_sha256": self.aircraft_sha256,
+            "command_line": self.command_line,
+            "out_dir": self.out_dir,
+            "summary": self.summary,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "FlightOutcome":
+        """Rebuild from ``outcome.json`` (without the in-memory results)."""
+        return cls(
+            flight_id=str(d.get("flight_id", "")), input_path=str(d.get("input_path", "")),
+            status=str(d.get("status", "failed")), error=str(d.get("error", "")),
+            error_type=str(d.get("error_type", "")), stage=str(d.get("stage", "")),
+            warnings=tuple(d.get("warnings", ())), timings=dict(d.get("timings_s", {})),
+            fdtool_version=str(d.get("fdtool_version", "")), settings_hash=str(d.get("settings_hash", "")),
+            input_sha256=str(d.get("input_sha256", "")), aircraft=str(d.get("aircraft", "")),
+            aircraft_sha256=str(d.get("aircraft_sha256", "")), command_line=str(d.get("command_line", "")),
+            out_dir=str(d.get("out_dir", "")), summary=dict(d.get("summary", {})),
+        )
+
+    @classmethod
+    def load(cls, folder: str | Path) -> "FlightOutcome":
+        """Read ``folder/outcome.json``."""
+        p = Path(folder) / "outcome.json"
+        try:
+            return cls.from_dict(json.loads(p.read_text()))
+        except (OSError, ValueError) as e:
+            raise ReaderError(f"{p}: cannot read outcome ({e})") from None
+
+
+def aircraft_hash(aircraft: AircraftConfig) -> str:
+    """sha256 (first 16 hex) of the aircraft config's canonical JSON form (not its file path)."""
+    blob = json.dumps(aircraft.to_dict(), sort_keys=True, separators=(",", ":"), default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def file_sha256(path: str | Path) -> str:
+    """sha256 of a file (``fdtool.io.sha256_file`` when the I/O package provides it)."""
+    try:
+        from .io import sha256_file
+
+        return sha256_file(path)
+    except ImportError:  # pragma: no cover - the I/O package is part of fdtool
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+        return h.hexdigest()
+
+
+def flight_id_of(path: str | Path) -> str:
+    """Flight identifier a path gets before it is read (file name up to the first dot),
+    the same rule as :attr:`FlightData.flight_id` for files without an id of their own."""
+    return Path(str(path)).name.split(".")[0] or "flight"
+
+
+def _stage(name: str, module: str, attr: str) -> Callable[..., Any]:
+    """The public function of a stage, or a clear error when the stage is not available."""
+    import importlib
+
+    try:
+        return getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as e:
+        raise PipelineError(f"stage {name!r} is not available ({module}.{attr}: {e})") from None
+
+
+def _uniq(items: Iterable[str]) -> tuple[str, ...]:
+    seen: dict[str, None] = {}
+    for s in items:
+        s = str(s).strip()
+        if s and s not in seen:
+            seen[s] = None
+    return tuple(seen)
+
+
+def _analysis_rate(flight: Any, settings: Settings, names: Sequence[str]) -> float:
+    """The analysis rate, Hz: the setting, or the fastest required channel's rate capped at ``max_rate_hz``."""
+    rs = settings.resample
+    if rs.rate_hz and rs.rate_hz > 0:
+        return float(rs.rate_hz)
+    rates = [flight[n].rate_hz for n in names if n in flight and flight[n].samples > 1]
+    rates = [r for r in rates if r and r == r]
+    if not rates:
+        raise MappingError(f"{flight.meta.get('path', flight.flight_id)}: cannot tell the sample rate of the channels")
+    # round to 1e-6 Hz so jitter of logged stamps does not change the grid from run to run
+    return float(round(min(max(rates), rs.max_rate_hz), 6))
+
+
+def _load_truth(path: Path) -> dict | None:
+    """The simulator's ``<log>.truth.json`` beside the log, when there is one."""
+    p = Path(str(path) + ".truth.json")
+    if not p.exists():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def process_flight(
+    path: str | Path,
+    aircraft: AircraftConfig | str | Path,
+    settings: Settings | None = None,
+    out_dir: str | Path | None = None,
+    *,
+    overwrite: bool = False,
+    command_line: str = "",
+    progress: ProgressFn | None = None,
+) -> FlightOutcome:
+    """Identify one flight: every stage, then (when ``out_dir`` is given) the outputs.
+
+    Parameters
+    ----------
+    path : str or Path
+        Log file (any format :func:`fdtool.read` knows).
+    aircraft : AircraftConfig or path
+        Aircraft config (geometry, mass, channel map).
+    settings : Settings, optional
+        Analysis settings (defaults when None).  Manual maneuvers are
+        ``settings.maneuvers.segments``; methods ``settings.estimation.methods``.
+    out_dir : str or Path, optional
+        Results root; the flight's outputs go to ``out_dir/<flight_id>/``.  Nothing is
+        written when None (the Python API's default).
+    overwrite : bool
+        Replace an existing ``out_dir/<flight_id>/``; otherwise the flight fails
+        with a message saying so before any analysis.
+    command_line : str
+        Recorded in ``outcome.json``.
+    progress : callable, optional
+        Called with short messages ("f4_doublets: estimating") as stages start.
+
+    Returns
+    -------
+    FlightOutcome
+        ``status`` ``"ok"`` or ``"failed"`` (with ``error``, ``error_type`` and
+        ``stage``); a failure never raises, so a batch goes on with other flights.
+    """
+    settings = settings or Settings()
+    path = Path(path)
+    fid = flight_id_of(path)
+    out = FlightOutcome(flight_id=fid, input_path=str(path), status="failed",
+                        settings_hash=settings.hash(), command_line=command_line)
+    collected: list[str] = []
+    stage = "setup"
+
+    def say(msg: str) -> None:
+        if progress is not None:
+            progress(f"{out.flight_id}: {msg}")
+
+    def timed(name: str, fn: Callable[..., Any], *a: Any, **kw: Any) -> Any:
+        nonlocal stage
+        stage = name
+        say(name)
+        t0 = time.perf_counter()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return fn(*a, **kw)
+            finally:
+                out.timings[name] = out.timings.get(name, 0.0) + time.perf_counter() - t0
+                collected.extend(f"{name}: {w.message}" for w in caught)
+
+    t_all = time.perf_counter()
+    try:
+        ac = timed("aircraft", load_aircraft, aircraft)
+        out.aircraft = ac.name
+        out.aircraft_sha256 = aircraft_hash(ac)
+        if not path.exists():
+            raise ReaderError(f"{path}: no such file")
+        out.input_sha256 = timed("hash", file_sha256, path)
+        read = _stage("read", "fdtool.io", "read")
+        raw = timed("read", read, path)
+        out.flight_id = raw.flight_id or fid
+        dest = Path(out_dir) / out.flight_id if out_dir is not None else None
+        if dest is not None and dest.exists() and not overwrite:
+            raise OutputExistsError(f"{dest} exists; use --overwrite to replace it")
+
+        from .channels import apply_mapping
+
+        mapped = timed("mapping", apply_mapping, raw, ac, required=REQUIRED_CHANNELS)
+        if not any(c in mapped for c in CONTROLS):
+            raise MappingError(f"{path}: no control channel found (need one of {', '.join(CONTROLS)}; "
+                               f"map it under [channels.<name>] in the aircraft config)")
+        rate = _analysis_rate(mapped, settings, REQUIRED_CHANNELS)
+        flight = timed("resample", mapped.resample, rate, method=settings.resample.method,
+                       band_hz=settings.resample.band_hz)
+
+        compat = None
+        if settings.compat.enabled:
+            reconstruct = _stage("compat", "fdtool.kinematics", "reconstruct")
+            compat = timed("compat", reconstruct, flight, ac, settings.compat)
+            collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
+            if settings.compat.apply and getattr(compat, "corrected", None) is not None:
+                flight = compat.corrected
+
+        if settings.maneuvers.segments:
+            manual = _stage("maneuvers", "fdtool.maneuvers", "manual_segments")
+            segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight))
+            usable = segments
+        else:
+            detect = _stage("maneuvers", "fdtool.maneuvers", "detect_maneuvers")
+            segments = list(timed("maneuvers", detect, flight, ac, settings.maneuvers))
+            usable = [s for s in segments if getattr(s, "rating", "usable") != "poor"]
+        out.segments = tuple(segments)
+        if not usable:
+            raise EstimationError(
+                f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
+                f"give maneuvers with --segment START:END or check [maneuvers] settings")
+
+        estimate = _stage("estimation", "fdtool.estimation", "estimate")
+        results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
+        if not results:
+            raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
+        out.results = tuple(results)
+        for r in results:
+            collected.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
+        out.compat = compat
+        out.flight = flight
+        out.summary = _summary(raw, flight, ac, segments, usable, results, rate)
+        out.status = "ok"
+        out.warnings = _uniq(collected)
+
+        if dest is not None:
+            stage = "report"
+            say("writing report")
+            t0 = time.perf_counter()
+            from .io.atomic import atomic_directory
+            from .report import write_flight_outputs
+
+            with atomic_directory(dest, overwrite=overwrite) as tmp:
+                out.out_dir = str(dest)
+                out.timings["total"] = time.perf_counter() - t_all
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
+                                         report_started=t0)
+                extra = [f"report: {w.message}" for w in caught]
+                if extra:
+                    # figure-level problems are recorded but do not fail the flight
+                    out.warnings = _uniq(list(out.warnings) + extra)
+                    from .report import write_outcome
+
+                    write_outcome(out, tmp)
+    except FdtoolError as e:
+        out.status, out.error, out.error_type, out.stage = "failed", _one_line(e), type(e).__name__, stage
+        out.warnings = _uniq(collected)
+        out.out_dir, out.results = "", ()
+    except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
+        tb = traceback.extract_tb(e.__traceback__)
+        where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
+        out.status, out.error_type, out.stage = "failed", type(e).__name__, stage
+        out.error = _one_line(f"internal error in stage {stage!r}{where}: {type(e).__name__}: {e}")
+        out.warnings = _uniq(collected)
+        out.out_dir, out.results = "", ()
+    out.timings["total"] = time.perf_counter() - t_all
+    return out
+
+
+def _one_line(e: Any) -> str:
+    return " ".join(str(e).split())
+
+
+def _summary(raw: Any, flight: Any, ac: AircraftConfig, segments: Sequence[Any], usable: Sequence[Any],
+             results: Sequence[Any], rate: float) -> dict[str, Any]:
+    """Short facts about the flight for the report and the campaign summary."""
+    import numpy as np
+
+    s: dict[str, Any] = {
+        "format": raw.meta.get("format", ""),
+        "duration_s": float(flight.duration),
+        "rate_hz": float(rate),
+        "samples": int(flight.time.size),
+        "channels_logged": len(raw),
+        "channels": sorted(flight.names),
+        "maneuvers": len(segments),
+        "maneuvers_used": len(usable),
+        "models": [f"{r.model} ({r.method})" for r in results],
+        "start_time_ns": raw.meta.get("start_time_ns"),
+    }
+    # mean flight condition over the maneuvers used: what campaign plots put on the x axis
+    mask = np.zeros(flight.time.size, dtype=bool)
+    for seg in usable:
+        mask |= (flight.time >= seg.t_start) & (flight.time <= seg.t_end)
+    if not mask.any():
+        mask[:] = True
+    cond = {}
+    for name, key, k in (("V", "V_mps", 1.0), ("alpha", "alpha_deg", 180.0 / np.pi), ("h", "altitude_m", 1.0),
+                         ("mach", "mach", 1.0), ("qbar", "qbar_pa", 1.0)):
+        if name in flight:
+            cond[key] = float(np.mean(flight.values(name)[mask]) * k)
+    s["condition"] = cond
+    return s
+
+
+def identify(
+    path: str | Path,
+    aircraft: AircraftConfig | str | Path,
+    settings: Settings | str | Path | None = None,
+    out_dir: str | Path | None = None,
+    *,
+    overwrite: bool = False,
+    **overrides: Any,
+) -> FlightOutcome:
+    """Identify one flight from Python (notebooks): the ``fdtool identify`` pipeline.
+
+    Parameters
+    ----------
+    path : str or Path
+        Log file.
+    aircraft : AircraftConfig or path
+        Aircraft config.
+    settings : Settings or path to a TOML file, optional
+        Analysis settings (defaults when None).
+    out_dir : str or Path, optional
+        Write the outputs to ``out_dir/<flight_id>/`` as the CLI does.
+    overwrite : bool
+        Replace existing outputs.
+    **overrides
+        Settings overrides with ``__`` for the dot: ``estimation__methods=("ee",)``.
+
+    Returns
+    -------
+    FlightOutcome
+        With ``results`` (EstimationResult per model and method), ``segments``,
+        ``compat`` and the analysed ``flight``.
+
+    Raises
+    ------
+    FdtoolError
+        The flight failed (the outcome's one-line error, with its original class).
+    """
+    ov = {k.replace("__", "."): v for k, v in overrides.items()}
+    if not isinstance(settings, Settings):
+        settings = Settings.from_toml(settings, ov)
+    elif ov:
+        settings = Settings.from_dict(settings.to_dict(), overrides=ov)
+    out = process_flight(path, aircraft, settings, out_dir, overwrite=overwrite,
+                         command_line=f"fdtool.identify({str(path)!r})")
+    if not out.ok:
+        import fdtool.errors as errs
+
+        cls = getattr(errs, out.error_type, None)
+        if not (isinstance(cls, type) and issubclass(cls, FdtoolError)):
+            cls = PipelineError
+        raise cls(out.error)
+    return out
+
+
+# -- batches ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class BatchResult:
+    """The outcome of a batch: one :class:`FlightOutcome` per input, in input order.
+
+    Attributes
+    ----------
+    outcomes : list of FlightOutcome
+    out_dir : str
+        Results root.
+    summary_csv : str
+        ``summary.csv`` path ("" when not written).
+    report_html : str
+        Campaign report path ("" when not written).
+    """
+
+    outcomes: list[FlightOutcome]
+    out_dir: str = ""
+    summary_csv: str = ""
+    report_html: str = ""
+
+    @property
+    def n_ok(self) -> int:
+        return sum(o.status == "ok" for o in self.outcomes)
+
+    @property
+    def n_skipped(self) -> int:
+        return sum(o.status == "skipped" for o in self.outcomes)
+
+    @property
+    def n_failed(self) -> int:
+        return sum(o.status == "failed" for o in self.outcomes)
+
+    @property
+    def exit_code(self) -> int:
+        """0 all ok, 2 every flight failed on its input (or usage), 1 some flight failed."""
+        return exit_code(self.outcomes)
+
+
+def exit_code(outcomes: Sequence[FlightOutcome]) -> int:
+    """CLI exit status for a set of flights.
+
+    0 when no flight failed; 2 when every flight failed and every failure was an
+    input error (unreadable file, missing channels, bad config: nothing could be
+    done); 1 otherwise (a flight failed, the others were processed and written).
+    """
+    failed = [o for o in outcomes if o.status == "failed"]
+    if not failed:
+        return 0
+    if len(failed) == len(outcomes) and all(o.is_input_error for o in failed):
+        return 2
+    return 1
+
+
+def _job(args: tuple) -> dict[str, Any]:
+    """One flight in a worker process (top level so that it pickles)."""
+    path, aircraft, settings, out_dir, overwrite, command_line, progress = args
+    o = process_flight(path, aircraft, settings, out_dir, overwrite=overwrite, command_line=command_line,
+                       progress=progress)
+    return o.to_dict()
+
+
+def _up_to_date(out_dir: Path, settings_hash: str, aircraft_sha: str) -> dict[str, FlightOutcome]:
+    """Done flights under ``out_dir`` by input sha256 (same settings, aircraft and fdtool version)."""
+    done: dict[str, FlightOutcome] = {}
+    if not out_dir.is_dir():
+        return done
+    for p in sorted(out_dir.glob("*/outcome.json")):
+        try:
+            o = FlightOutcome.from_dict(json.loads(p.read_text()))
+        except (OSError, ValueError):
+            continue
+        if (o.status == "ok" and o.settings_hash == settings_hash and o.fdtool_version == __version__
+                and o.aircraft_sha256 == aircraft_sha and (p.parent / "derivatives.csv").exists()):
+            o.out_dir = str(p.parent)
+            done[o.input_sha256] = o
+    return done
+
+
+def run_batch(
+    inputs: Sequence[str | Path],
+    aircraft: AircraftConfig | str | Path,
+    settings: Settings | None = None,
+    out_dir: str | Path = "results",
+    *,
+    jobs: int = 1,
+    executor: str = "local",
+    scheduler: str | None = None,
+    resume: bool = True,
+    overwrite: bool = False,
+    campaign: bool = True,
+    command_line: str = "",
+    progress: ProgressFn | None = None,
+    stage_progress: ProgressFn | None = None,
+) -> BatchResult:
+    """Identify many flights, one isolated job each, and write the campaign summary.
+
+    Parameters
+    ----------
+    inputs : sequence of path
+        Log files.  Two inputs with the same flight id are a usage error.
+    aircraft : AircraftConfig or path
+        Aircraft config for all flights.
+    settings : Settings, optional
+    out_dir : path
+        Results root: ``out_dir/<flight_id>/`` per flight, ``summary.csv``,
+        ``campaign.html``, ``campaign.json`` and ``figures/`` for the campaign.
+    jobs : int
+        Worker processes (0 = one per CPU).
+    executor : {"local", "dask"}
+        Local process pool (default) or a Dask cluster.
+    scheduler : str, optional
+        Dask scheduler address (``tcp://host:8786``); a local cluster when None.
+    resume : bool
+        Skip flights whose ``outcome.json`` records the same input sha256, settings
+        hash, aircraft config and fdtool version.
+    overwrite : bool
+        Replace out-of-date results of a flight (otherwise that flight fails, saying so).
+    campaign : bool
+        Write the campaign outputs (``fdtool identify`` with several logs does not).
+    command_line : str
+        Recorded in each ``outcome.json``.
+    progress : callable, optional
+        Receives one line per finished flight ("[3/20] f4_003: ok (2.1 s)").
+    stage_progress : callable, optional
+        Receives stage messages ("f4_003: estimation") when flights run in this process.
+
+    Returns
+    -------
+    BatchResult
+    """
+    from .executors import SerialExecutor, make_executor
+
+    settings = settings or Settings()
+    ac = load_aircraft(aircraft)
+    out_root = Path(out_dir)
+    paths = [Path(p) for p in inputs]
+    if not paths:
+        raise ConfigError("no input files given")
+    ids: dict[str, Path] = {}
+    for p in paths:
+        fid = flight_id_of(p)
+        if fid in ids:
+            raise ConfigError(f"inputs {ids[fid]} and {p} would both write results to {out_root / fid}; "
+                              f"rename one of them")
+        ids[fid] = p
+
+    shash, ahash = settings.hash(), aircraft_hash(ac)
+    done = _up_to_date(out_root, shash, ahash) if resume else {}
+    outcomes: list[FlightOutcome | None] = [None] * len(paths)
+    todo: list[int] = []
+    for i, p in enumerate(paths):
+        sha = file_sha256(p) if (resume and done and p.is_file()) else ""
+        if sha and sha in done:
+            o = dataclasses.replace(done[sha], status="skipped", input_path=str(p))
+            outcomes[i] = o
+            if progress:
+                progress(f"[{i + 1}/{len(paths)}] {o.flight_id}: up to date, skipped")
+        else:
+            todo.append(i)
+
+    n_done = len(paths) - len(todo)
+    with make_executor(executor, jobs=jobs, scheduler=scheduler) as ex:
+        # stage-by-stage progress only when the flights run here (a callback does not travel to workers)
+        sp = stage_progress if isinstance(ex, SerialExecutor) else None
+        args = [(str(paths[i]), ac, settings, str(out_root), overwrite, command_line, sp) for i in todo]
+        for k, d in ex.map_unordered(_job, args):
+            i = todo[k]
+            o = FlightOutcome.from_dict(d)
+            outcomes[i] = o
+            n_done += 1
+            if progress:
+                msg = "ok" if o.status == "ok" else f"FAILED: {o.error}"
+                progress(f"[{n_done}/{len(paths)}] {o.flight_id}: {msg} ({o.timings.get('total', 0.0):.1f} s)")
+    result = BatchResult([o for o in outcomes if o is not None], out_dir=str(out_root))
+    if campaign:
+        from .report.campaign import write_campaign
+
+        result.summary_csv, result.report_html = write_campaign(result, settings=settings, aircraft=ac)
+    return result

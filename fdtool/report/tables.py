@@ -1,0 +1,203 @@
+"""Result tables of one flight: derivatives (CSV, JSON, Markdown) and maneuvers (CSV).
+
+The tables are the product an engineer signs, so they are written
+deterministically: rows in the order the estimator returned them (model, then
+method, then parameter), floats written with ``repr`` precision, JSON with sorted
+keys.  Same inputs and settings therefore give byte-identical files, which is
+what ``fdtool regress`` and batch resumption rely on.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..estimation.results import TABLE_COLUMNS, EstimationResult
+
+#: fit statistics copied into every row of ``derivatives.csv`` (per model and method)
+FIT_COLUMNS = ("r2", "s", "pse", "condition_number", "n", "dof")
+
+#: columns of ``maneuvers.csv``
+MANEUVER_COLUMNS = (
+    "index", "t_start", "t_end", "duration", "axis", "kind", "controls", "rating", "snr", "max_corr",
+    "dominant_freq_hz", "condition_number",
+)
+
+
+def _num(v: Any) -> float:
+    """A float for a table cell (NaN for anything missing or not numeric)."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+    return f
+
+
+def jsonable(obj: Any) -> Any:
+    """Turn numpy scalars/arrays, tuples and non-finite floats into plain JSON values.
+
+    NaN and ±inf become ``None`` so the files are strict JSON (browsers and
+    ``json.loads`` of other languages reject ``NaN``).
+    """
+    if isinstance(obj, Mapping):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, (int, str)) or obj is None:
+        return obj
+    if hasattr(obj, "to_dict"):
+        return jsonable(obj.to_dict())
+    return str(obj)
+
+
+def dumps_json(obj: Any) -> str:
+    """Deterministic, strict JSON text (sorted keys, two-space indent, trailing newline)."""
+    return json.dumps(jsonable(obj), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
+    """All parameters of all models and methods, one row each, with the fit statistics.
+
+    Parameters
+    ----------
+    results : sequence of EstimationResult
+        The estimator's results (one per model and method).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`~fdtool.estimation.results.TABLE_COLUMNS`, then ``cov_type``
+        (which standard error ``stderr`` is) and the fit statistics of the row's
+        model and method (:data:`FIT_COLUMNS`: R², fit error s, PSE, condition
+        number, data points n, residual degrees of freedom).
+    """
+    frames = []
+    for r in results:
+        f = r.table.to_frame()
+        # the estimator's model/method are authoritative (a table may leave them blank)
+        f["model"] = r.model or r.table.model
+        f["method"] = r.method or r.table.method
+        f["cov_type"] = r.table.cov_type
+        for k in FIT_COLUMNS:
+            f[k] = _num(r.fit.get(k)) if k in r.fit else float("nan")
+        frames.append(f)
+    cols = list(TABLE_COLUMNS) + ["cov_type"] + list(FIT_COLUMNS)
+    if not frames:
+        return pd.DataFrame(columns=cols)
+    return pd.concat(frames, ignore_index=True)[cols]
+
+
+def derivatives_csv(results: Sequence[EstimationResult]) -> str:
+    """``derivatives.csv`` text (full float precision, ``\\n`` line ends)."""
+    return derivatives_frame(results).to_csv(index=False, lineterminator="\n")
+
+
+def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
+                     provenance: Mapping[str, Any] | None = None) -> str:
+    """``derivatives.json`` text: per model and method the parameters and fit statistics.
+
+    Parameters
+    ----------
+    results : sequence of EstimationResult
+        The estimator's results.
+    flight_id : str
+        Flight identifier recorded in the file.
+    provenance : mapping, optional
+        fdtool version, settings hash, input sha256... recorded under ``provenance``.
+    """
+    models = []
+    for r in results:
+        d = r.to_dict()
+        d["model"] = r.model or r.table.model
+        d["method"] = r.method or r.table.method
+        d["confidence"] = r.table.confidence
+        d["dof"] = r.table.dof
+        models.append(d)
+    return dumps_json({"flight_id": flight_id, "models": models, "provenance": dict(provenance or {})})
+
+
+def _fmt(v: float, digits: int = 4) -> str:
+    if v is None or not np.isfinite(v):
+        return "—"
+    return f"{v:.{digits}g}"
+
+
+def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -> str:
+    """``derivatives.md``: one table per model and method, for a person to read.
+
+    Each table states its confidence level and which standard error the interval
+    uses; the conventional one is printed beside it.
+    """
+    lines: list[str] = []
+    if title:
+        lines += [f"# {title}", ""]
+    if not results:
+        lines.append("No derivatives were estimated.")
+        return "\n".join(lines) + "\n"
+    for r in results:
+        t = r.table
+        ci = t.conf_int() if len(t) else np.zeros((0, 2))
+        lines.append(f"## {r.model or t.model} — {r.method or t.method}")
+        lines.append("")
+        lines.append(f"{t.confidence:.0%} intervals from the {t.cov_type} standard error "
+                     f"(Student t, {t.dof} dof).")
+        lines.append("")
+        lines.append("| parameter | value | σ (used) | σ conventional | CI low | CI high | unit |")
+        lines.append("|---|---:|---:|---:|---:|---:|---|")
+        for i, name in enumerate(t.names):
+            lines.append(f"| {name} | {_fmt(t.values[i], 5)} | {_fmt(t.stderr[i], 3)} | "
+                         f"{_fmt(t.stderr_conventional[i], 3)} | {_fmt(ci[i, 0], 5)} | {_fmt(ci[i, 1], 5)} | "
+                         f"{t.units[i] if t.units else ''} |")
+        stats = [f"{k} = {_fmt(_num(r.fit[k]))}" for k in FIT_COLUMNS if k in r.fit]
+        if stats:
+            lines += ["", "Fit: " + ", ".join(stats) + "."]
+        for w in r.warnings:
+            lines.append(f"- warning: {w}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def maneuvers_frame(segments: Iterable[Any]) -> pd.DataFrame:
+    """One row per maneuver segment (:class:`fdtool.maneuvers.Segment` or its dict).
+
+    The columns are :data:`MANEUVER_COLUMNS`; ``controls`` is ``;``-joined and the
+    per-parameter predicted standard errors are added as ``predicted_stderr`` (JSON).
+    """
+    rows = []
+    for i, seg in enumerate(segments):
+        d = seg.to_dict() if hasattr(seg, "to_dict") else dict(seg)
+        t0, t1 = _num(d.get("t_start")), _num(d.get("t_end"))
+        rows.append({
+            "index": i,
+            "t_start": t0,
+            "t_end": t1,
+            "duration": t1 - t0,
+            "axis": d.get("axis", ""),
+            "kind": d.get("kind", ""),
+            "controls": ";".join(d.get("controls", ()) or ()),
+            "rating": d.get("rating", ""),
+            "snr": _num(d.get("snr")),
+            "max_corr": _num(d.get("max_corr")),
+            "dominant_freq_hz": _num(d.get("dominant_freq_hz")),
+            "condition_number": _num(d.get("condition_number")),
+            "predicted_stderr": json.dumps(jsonable(d.get("predicted_stderr") or {}), sort_keys=True),
+        })
+    return pd.DataFrame(rows, columns=list(MANEUVER_COLUMNS) + ["predicted_stderr"])
+
+
+def maneuvers_csv(segments: Iterable[Any]) -> str:
+    """``maneuvers.csv`` text."""
+    return maneuvers_frame(segments).to_csv(index=False, lineterminator="\n")

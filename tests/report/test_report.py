@@ -1,0 +1,143 @@
+"""Report outputs: tables, figures and report.html from estimation results."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fdtool.aircraft import AircraftConfig
+from fdtool.estimation.results import TABLE_COLUMNS
+from fdtool.flight import Channel, FlightData
+from fdtool.pipeline import FlightOutcome
+from fdtool.report import FLIGHT_FILES, write_flight_outputs
+from fdtool.report.figures import make_figures
+from fdtool.report.tables import (
+    FIT_COLUMNS,
+    derivatives_csv,
+    derivatives_frame,
+    derivatives_json,
+    derivatives_markdown,
+    maneuvers_frame,
+)
+from fdtool.settings import Settings
+
+from ._results import ols_result
+
+
+def _aircraft() -> AircraftConfig:
+    return AircraftConfig(name="Test", wing_area_m2=49.2, span_m=11.8, chord_m=4.9, mass_kg=17000.0,
+                          Ixx_kgm2=3e4, Iyy_kgm2=1.6e5, Izz_kgm2=1.9e5, controls={"de": "trailing edge down positive"})
+
+
+def _flight() -> FlightData:
+    t = np.arange(0, 20, 0.02)
+    chans = [Channel(n, t, v, u) for n, v, u in (
+        ("de", 0.02 * np.sign(np.sin(t)), "rad"), ("alpha", 0.05 + 0.01 * np.sin(t), "rad"),
+        ("q", 0.02 * np.cos(t), "rad/s"), ("V", 200 + 0 * t, "m/s"), ("az", -9.81 + 0.1 * np.sin(t), "m/s^2"))]
+    return FlightData(chans, {"path": "x.csv", "format": "csv"})
+
+
+def _outcome(results) -> FlightOutcome:
+    segs = [{"t_start": 2.0, "t_end": 8.0, "axis": "longitudinal", "kind": "doublet", "controls": ("de",),
+             "rating": "good", "snr": 25.0, "max_corr": 0.3, "dominant_freq_hz": 0.4, "condition_number": 5.0,
+             "predicted_stderr": {"Cm_q": 0.2}},
+            {"t_start": 12.0, "t_end": 15.0, "axis": "lateral", "kind": "other", "controls": ("da",),
+             "rating": "poor", "snr": 1.0, "max_corr": 0.95, "dominant_freq_hz": 0.1, "condition_number": 80.0}]
+    return FlightOutcome(flight_id="x", input_path="x.csv", status="ok", warnings=("resample: a <b>warning</b>",),
+                         settings_hash="abc", input_sha256="0" * 64, aircraft="Test", results=tuple(results),
+                         segments=tuple(segs), flight=_flight(),
+                         summary={"duration_s": 20.0, "rate_hz": 50.0, "samples": 1000, "channels": ["de"],
+                                  "channels_logged": 5, "maneuvers": 2, "maneuvers_used": 1, "models": ["Cm (ee)"],
+                                  "format": "csv", "condition": {"V_mps": 200.0}})
+
+
+def test_derivatives_frame_columns_and_fit_statistics():
+    ee, fd = ols_result(method="ee"), ols_result(method="fd", seed=1)
+    df = derivatives_frame([ee, fd])
+    assert list(df.columns) == list(TABLE_COLUMNS) + ["cov_type"] + list(FIT_COLUMNS)
+    assert len(df) == 8 and set(df["method"]) == {"ee", "fd"}
+    row = df[(df.method == "ee") & (df.parameter == "Cm_q")].iloc[0]
+    i = ee.table.index("Cm_q")
+    assert row.value == ee.table.values[i] and row.stderr == ee.table.stderr[i]
+    assert row.stderr_conventional == ee.table.stderr_conventional[i]
+    assert row.ci_low < row.value < row.ci_high and row.r2 == pytest.approx(ee.fit["r2"])
+    # the OLS fit behind the table recovers its truth: the table shows real numbers
+    assert abs(row.value - -8.0) < 4 * row.stderr
+
+
+def test_tables_are_deterministic_and_strict_json():
+    a = [ols_result(seed=3), ols_result(method="fd", seed=3)]
+    b = [ols_result(seed=3), ols_result(method="fd", seed=3)]
+    assert derivatives_csv(a) == derivatives_csv(b)
+    assert derivatives_json(a, "x") == derivatives_json(b, "x")
+    d = json.loads(derivatives_json(a, "x", {"input_sha256": "f" * 64}))
+    assert d["flight_id"] == "x" and d["provenance"]["input_sha256"] == "f" * 64
+    assert {m["method"] for m in d["models"]} == {"ee", "fd"}
+    assert d["models"][0]["fit"]["dof"] == 396
+    # round trip of the CSV keeps full precision
+    back = pd.read_csv(__import__("io").StringIO(derivatives_csv(a)))
+    assert np.array_equal(back["value"].to_numpy(), derivatives_frame(a)["value"].to_numpy())
+
+
+def test_markdown_states_interval_and_both_errors():
+    md = derivatives_markdown([ols_result()], "Flight x")
+    assert "| Cm_q |" in md and "σ conventional" in md and "95% intervals from the colored standard error" in md
+    assert "warning: Cm_0 poorly determined" in md
+    assert "No derivatives" in derivatives_markdown([])
+
+
+def test_maneuvers_frame_from_dicts():
+    df = maneuvers_frame(_outcome([]).segments)
+    assert list(df["rating"]) == ["good", "poor"] and df["duration"].iloc[0] == pytest.approx(6.0)
+    assert json.loads(df["predicted_stderr"].iloc[0]) == {"Cm_q": 0.2}
+
+
+def test_figures_are_png():
+    figs = make_figures(_outcome([ols_result(), ols_result(method="fd", seed=1)]),
+                        truth={"derivatives": {"Cm_q": -8.0}}, dpi=40)
+    names = {f.name for f in figs}
+    assert {"timeline.png", "estimates_Cm.png", "fit_Cm_ee.png", "fit_Cm_fd.png"} <= names
+    assert all(f.png.startswith(b"\x89PNG") for f in figs)
+    # same inputs, same bytes (no timestamps in the PNGs)
+    again = make_figures(_outcome([ols_result(), ols_result(method="fd", seed=1)]),
+                         truth={"derivatives": {"Cm_q": -8.0}}, dpi=40)
+    assert [f.png for f in figs] == [f.png for f in again]
+
+
+def test_flight_outputs_and_valid_html(tmp_path: Path):
+    html5lib = pytest.importorskip("html5lib")
+    o = _outcome([ols_result(), ols_result(method="fd", seed=1)])
+    settings = Settings.from_dict({"report": {"dpi": 40}})
+    write_flight_outputs(o, tmp_path, settings, _aircraft(), truth={"derivatives": {"Cm_q": -8.0, "Cm_alpha": -0.4}})
+    for f in FLIGHT_FILES:
+        assert (tmp_path / f).exists(), f
+    assert (tmp_path / "figures" / "timeline.png").exists()
+    html = (tmp_path / "report.html").read_text()
+    parser = html5lib.HTMLParser(strict=True)
+    parser.parse(html)  # raises on any parse error
+    assert "data:image/png;base64," in html and "<script" not in html and "http://" not in html
+    assert "a &lt;b&gt;warning&lt;/b&gt;" in html  # autoescaped
+    assert "Cm_0 poorly determined" in html and "Truth inside interval" in html
+    assert json.loads((tmp_path / "compat.json").read_text()) == {"enabled": False}
+    oc = json.loads((tmp_path / "outcome.json").read_text())
+    assert oc["status"] == "ok" and oc["input_sha256"] == "0" * 64 and oc["warnings"]
+
+
+@pytest.mark.skipif(not (shutil.which("chromium") or Path("/usr/bin/chromium").exists()),
+                    reason="chromium not installed")
+def test_report_renders_in_headless_chromium(tmp_path: Path):
+    o = _outcome([ols_result()])
+    write_flight_outputs(o, tmp_path, Settings.from_dict({"report": {"dpi": 40}}), _aircraft())
+    shot = tmp_path / "shot.png"
+    exe = shutil.which("chromium") or "/usr/bin/chromium"
+    p = subprocess.run([exe, "--headless", "--disable-gpu", "--no-sandbox", f"--screenshot={shot}",
+                        "--window-size=1200,3000", (tmp_path / "report.html").as_uri()],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert shot.exists() and shot.read_bytes().startswith(b"\x89PNG")
