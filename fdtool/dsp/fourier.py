@@ -1,0 +1,263 @@
+"""Finite Fourier transform of sampled signals at arbitrary frequencies.
+
+The frequency-domain estimators need the finite Fourier integral
+
+    X(ω) = ∫₀ᵀ x(t) e^{−jωt} dt
+
+of uniformly sampled signals at a few dozen frequencies of the rigid-body band,
+which are in general *not* on the FFT grid ``k/(N dt)``.  The plain sum
+``dt Σ x_i e^{−jω t_i}`` (seed 000 eq. 4) is only accurate to first order in
+``ω dt`` and ignores the ends of the record.  Following Morelli's ``fint`` (SIDPAC)
+and Press et al., *Numerical Recipes*, §13.9, the integral is written as a
+weighted sum of the samples, ``W(θ)`` times the discrete sum plus end
+corrections built from the first and last four (cubic) or one (trapezoidal)
+samples, with ``θ = ω dt``.  The discrete sum is evaluated either by the chirp-z
+transform (evenly spaced frequencies; O(N log N)) or directly (any frequencies).
+
+Time is measured from the first sample (``t_i = i dt``), so the phase of ``X`` is
+referred to the start of the record.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import ConfigError, EstimationError
+
+__all__ = ["fourier_transform", "assemble_transform", "quadrature_weights", "METHODS", "END_CORRECTIONS"]
+
+METHODS = ("chirpz", "direct")
+END_CORRECTIONS = ("cubic", "trapezoid", "none")
+
+# Below this |θ| the closed-form weights lose digits to cancellation (they divide
+# by θ⁴), so their Taylor series are used instead.  With 80-bit long doubles the
+# closed form is good to ~1e-14 at θ = 0.05 and the series (truncated after θ⁶)
+# to ~4e-15; where long double is just double the crossover must be higher.
+_THETA_SERIES = 0.05 if np.finfo(np.longdouble).eps < 1e-17 else 0.2
+
+
+def _cubic_weights(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``W(θ)`` and ``α₀..α₃(θ)`` of Numerical Recipes eq. 13.9.14 (kernel e^{+iωt}).
+
+    Returns ``W`` (real, shape ``theta.shape``) and ``alpha`` (complex, shape
+    ``(4,) + theta.shape``).
+    """
+    th = np.asarray(theta, dtype=np.float64)
+    W = np.empty(th.shape)
+    alpha = np.empty((4,) + th.shape, dtype=complex)
+    small = np.abs(th) < _THETA_SERIES
+    if np.any(~small):
+        t = th[~small].astype(np.longdouble)
+        c, s, c2, s2 = np.cos(t), np.sin(t), np.cos(2 * t), np.sin(2 * t)
+        t2 = t * t
+        t4 = t2 * t2
+        a = 6 + t2
+        W[~small] = (a / (3 * t4) * (3 - 4 * c + c2)).astype(np.float64)
+        alpha[0, ~small] = (((-42 + 5 * t2) + a * (8 * c - c2)) / (6 * t4)).astype(np.float64) + 1j * (
+            ((-12 * t + 6 * t2 * t) + a * s2) / (6 * t4)).astype(np.float64)
+        alpha[1, ~small] = ((14 * (3 - t2) - 7 * a * c) / (6 * t4)).astype(np.float64) + 1j * (
+            (30 * t - 5 * a * s) / (6 * t4)).astype(np.float64)
+        alpha[2, ~small] = ((-4 * (3 - t2) + 2 * a * c) / (3 * t4)).astype(np.float64) + 1j * (
+            (-12 * t + 2 * a * s) / (3 * t4)).astype(np.float64)
+        alpha[3, ~small] = ((2 * (3 - t2) - a * c) / (6 * t4)).astype(np.float64) + 1j * (
+            (6 * t - a * s) / (6 * t4)).astype(np.float64)
+    if np.any(small):
+        t = th[small]
+        t2 = t * t
+        t4 = t2 * t2
+        t6 = t4 * t2
+        W[small] = 1 - 11 / 720 * t4 + 23 / 15120 * t6
+        alpha[0, small] = (-2 / 3 + t2 / 45 + 103 / 15120 * t4 - 169 / 226800 * t6) + 1j * t * (
+            2 / 45 + 2 / 105 * t2 - 8 / 2835 * t4 + 86 / 467775 * t6)
+        alpha[1, small] = (7 / 24 - 7 / 180 * t2 + 5 / 3456 * t4 - 7 / 259200 * t6) + 1j * t * (
+            7 / 72 - t2 / 168 + 11 / 72576 * t4 - 13 / 5987520 * t6)
+        alpha[2, small] = (-1 / 6 + t2 / 45 - 5 / 6048 * t4 + 1 / 64800 * t6) + 1j * t * (
+            -7 / 90 + t2 / 210 - 11 / 90720 * t4 + 13 / 7484400 * t6)
+        alpha[3, small] = (1 / 24 - t2 / 180 + 5 / 24192 * t4 - 1 / 259200 * t6) + 1j * t * (
+            7 / 360 - t2 / 840 + 11 / 362880 * t4 - 13 / 29937600 * t6)
+    return W, alpha
+
+
+def _trapezoid_weights(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``W(θ)`` and ``α₀(θ)`` of Numerical Recipes eq. 13.9.8 (kernel e^{+iωt})."""
+    th = np.asarray(theta, dtype=np.float64)
+    W = np.empty(th.shape)
+    alpha = np.zeros((4,) + th.shape, dtype=complex)
+    small = np.abs(th) < _THETA_SERIES
+    t = th[~small].astype(np.longdouble)
+    one_m_cos = (1 - np.cos(t)) / (t * t)
+    W[~small] = (2 * one_m_cos).astype(np.float64)
+    alpha[0, ~small] = (-one_m_cos).astype(np.float64) + 1j * ((t - np.sin(t)) / (t * t)).astype(np.float64)
+    t = th[small]
+    t2 = t * t
+    omc = 0.5 - t2 / 24 + t2 * t2 / 720 - t2 ** 3 / 40320
+    W[small] = 2 * omc
+    alpha[0, small] = -omc + 1j * t * (1 / 6 - t2 / 120 + t2 * t2 / 5040 - t2 ** 3 / 362880)
+    return W, alpha
+
+
+def _end_correction_name(end_correction: bool | str) -> str:
+    if end_correction is True:
+        return "cubic"
+    if end_correction is False or end_correction is None:
+        return "none"
+    if isinstance(end_correction, str) and end_correction in END_CORRECTIONS:
+        return end_correction
+    raise ConfigError(f"fourier_transform: end_correction must be one of {END_CORRECTIONS} or a bool, "
+                      f"got {end_correction!r}")
+
+
+def _is_uniform(f: np.ndarray) -> bool:
+    if f.size < 3:
+        return True
+    d = np.diff(f)
+    return bool(np.all(d > 0) and np.allclose(d, d[0], rtol=1e-9, atol=0.0))
+
+
+def _discrete_sum(x: np.ndarray, theta: np.ndarray, method: str) -> np.ndarray:
+    """``S_k = Σ_n x_n e^{−jθ_k n}`` for the columns of ``x`` (N, p) -> (M, p)."""
+    n = x.shape[0]
+    if method == "chirpz" and theta.size >= 2 and _is_uniform(theta):
+        from scipy.signal import czt
+
+        d = theta[1] - theta[0]
+        # czt evaluates Σ x_n z_k^{-n} on z_k = a w^{-k}: a = e^{jθ₀}, w = e^{-j dθ}.
+        return czt(x, m=theta.size, w=np.exp(-1j * d), a=np.exp(1j * theta[0]), axis=0)
+    # Direct evaluation, in chunks of samples so that the (M, chunk) kernel stays small.
+    out = np.zeros((theta.size, x.shape[1]), dtype=complex)
+    chunk = max(1, min(n, 2_000_000 // max(theta.size, 1)))
+    for i0 in range(0, n, chunk):
+        idx = np.arange(i0, min(n, i0 + chunk), dtype=np.float64)
+        ph = np.outer(theta, idx)
+        out += np.cos(ph) @ x[i0:i0 + idx.size] - 1j * (np.sin(ph) @ x[i0:i0 + idx.size])
+    return out
+
+
+def fourier_transform(x: np.ndarray | Sequence[float], dt: float, freqs_hz: np.ndarray | Sequence[float],
+                      method: str = "chirpz", end_correction: bool | str = True) -> np.ndarray:
+    """Finite Fourier transform ``X(ω) = ∫₀ᵀ x(t) e^{−jωt} dt`` at arbitrary frequencies.
+
+    Parameters
+    ----------
+    x : array_like, shape (N,) or (N, p)
+        Uniformly sampled signal(s), time along axis 0, any unit ``[x]``.  The
+        record spans ``T = (N − 1) dt``; time is counted from the first sample.
+    dt : float
+        Sample interval, s.
+    freqs_hz : array_like, shape (M,)
+        Frequencies, Hz (≥ 0, any spacing; need not lie on the FFT grid).
+    method : {"chirpz", "direct"}
+        Evaluation of the discrete sum: chirp-z transform (used when the
+        frequencies are evenly spaced, otherwise falls back to direct) or the
+        direct sum (exact, O(N M)).
+    end_correction : bool or {"cubic", "trapezoid", "none"}
+        ``True``/``"cubic"``: the integral of the cubic interpolant (error
+        O(dt⁴) for smooth signals, Numerical Recipes eq. 13.9.14);
+        ``"trapezoid"``: of the linear interpolant (O(dt²));
+        ``False``/``"none"``: the plain sum ``dt Σ_{i<N} x_i e^{−jωt_i}`` of seed 000 eq. 4.
+
+    Returns
+    -------
+    numpy.ndarray, complex, shape (M,) or (M, p)
+        ``X(ω_k)`` in ``[x]·s``.
+
+    Raises
+    ------
+    EstimationError
+        Non-finite samples, fewer than 4 samples for the cubic correction (2 for the
+        others), ``dt`` ≤ 0 or negative frequencies.
+    ConfigError
+        Unknown ``method`` or ``end_correction``.
+    """
+    if method not in METHODS:
+        raise ConfigError(f"fourier_transform: method must be one of {METHODS}, got {method!r}")
+    corr = _end_correction_name(end_correction)
+    arr = np.asarray(x, dtype=np.float64)
+    one_d = arr.ndim == 1
+    if arr.ndim not in (1, 2):
+        raise EstimationError(f"fourier_transform: x must be 1-D or 2-D, got shape {arr.shape}")
+    arr = arr.reshape(arr.shape[0], -1)
+    f = np.atleast_1d(np.asarray(freqs_hz, dtype=np.float64))
+    if f.ndim != 1:
+        raise EstimationError(f"fourier_transform: freqs_hz must be 1-D, got shape {f.shape}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise EstimationError(f"fourier_transform: dt must be a positive number of seconds, got {dt!r}")
+    if f.size and (not np.all(np.isfinite(f)) or np.any(f < 0)):
+        raise EstimationError("fourier_transform: freqs_hz must be finite and non-negative")
+    n = arr.shape[0]
+    need = 4 if corr == "cubic" else 2
+    if n < need:
+        raise EstimationError(f"fourier_transform: {n} samples, at least {need} needed ({corr} end correction)")
+    if not np.all(np.isfinite(arr)):
+        raise EstimationError("fourier_transform: x contains NaN or infinite samples")
+
+    theta = 2.0 * np.pi * f * dt
+    s = _discrete_sum(arr, theta, method)  # (M, p)
+    out = assemble_transform(s, arr[:4], arr[::-1][:4], n, theta, dt, corr)
+    return out[:, 0] if one_d else out
+
+
+def assemble_transform(s: np.ndarray, head: np.ndarray, tail: np.ndarray, n: int, theta: np.ndarray,
+                       dt: float, corr: str) -> np.ndarray:
+    """The finite Fourier integral from the discrete sum and the end samples.
+
+    Parameters
+    ----------
+    s : numpy.ndarray, complex, shape (M, p)
+        ``Σ_{i<n} x_i e^{−jθ_k i}``.
+    head : numpy.ndarray, shape (≥min(n, 4), p)
+        The first samples ``x_0, x_1, ...``.
+    tail : numpy.ndarray, shape (≥min(n, 4), p)
+        The last samples in reverse order ``x_{n−1}, x_{n−2}, ...``.
+    n : int
+        Number of samples summed.
+    theta : numpy.ndarray, shape (M,)
+        ``ω dt``, rad.
+    dt : float
+        Sample interval, s.
+    corr : {"cubic", "trapezoid", "none"}
+        End correction.
+
+    Returns
+    -------
+    numpy.ndarray, complex, shape (M, p)
+        ``X(ω_k)``, ``[x]·s``.
+
+    Notes
+    -----
+    Split out so that the recursive transform (seed 000 eqs. 13–14), which keeps
+    the running sum ``s``, gives at every update exactly the batch transform of
+    the record so far.
+    """
+    if corr == "none":
+        return dt * s
+    W, alpha = _cubic_weights(theta) if corr == "cubic" else _trapezoid_weights(theta)
+    # The NR weights are for the kernel e^{+iωt}; for e^{−iωt} they are conjugated
+    # (W is even in θ, the real parts of α are even and the imaginary parts odd).
+    k = 4 if corr == "cubic" else 1
+    phase_end = np.exp(-1j * theta * (n - 1))  # e^{−jωT}
+    corr_start = np.einsum("km,kp->mp", np.conj(alpha[:k]), head[:k])
+    corr_end = np.einsum("km,kp->mp", alpha[:k], tail[:k]) * phase_end[:, None]
+    return dt * (W[:, None] * s + corr_start + corr_end)
+
+
+def quadrature_weights(n: int, dt: float, freqs_hz: np.ndarray | Sequence[float],
+                       end_correction: bool | str = True) -> np.ndarray:
+    """The matrix ``K`` with ``fourier_transform(x) = K @ x`` (complex, shape (M, n)).
+
+    Useful for small problems (error propagation, tests); costs O(M n) memory.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    dt : float
+        Sample interval, s.
+    freqs_hz : array_like
+        Frequencies, Hz.
+    end_correction : bool or str
+        As in :func:`fourier_transform`.
+    """
+    return fourier_transform(np.eye(n), dt, freqs_hz, method="direct", end_correction=end_correction)
