@@ -20,6 +20,7 @@ from ..version import __version__
 
 #: command name -> "module:attribute" (add a line here for a new command)
 COMMANDS: dict[str, str] = {
+    "design-input": "fdtool.cli.design_input:design_input",
     "identify": "fdtool.cli.identify:identify_cmd",
     "baseline": "fdtool.cli.baseline:baseline_cmd",
     "regress": "fdtool.cli.regress:regress_cmd",
