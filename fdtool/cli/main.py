@@ -25,6 +25,7 @@ COMMANDS: dict[str, str] = {
     "baseline": "fdtool.cli.baseline:baseline_cmd",
     "regress": "fdtool.cli.regress:regress_cmd",
     "batch": "fdtool.cli.batch:batch_cmd",
+    "info": "fdtool.cli.info:info",
 }
 
 

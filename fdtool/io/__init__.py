@@ -169,6 +169,8 @@ def read(path: str | Path | Sequence[str | Path], format: str | None = None, **o
         raise ReaderError(f"{p}: no such file")
     if p.is_dir() and fmt != "csv":
         raise ReaderError(f"{p}: is a directory, not a log file")
+    if p.is_file() and p.stat().st_size == 0:
+        raise ReaderError(f"{p}: empty file")
     reader = FORMATS[fmt]._load(FORMATS[fmt].reader)
     return reader(p, **options)
 

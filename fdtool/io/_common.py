@@ -172,6 +172,13 @@ def build_flight(
         raise ValueError(time_unit)
     if start_time_ns is not None:
         t0_ns = int(start_time_ns)
+    from ..units import is_known_unit
+
+    unknown = sorted({f"{c.name} [{c.unit}]" for c in chans if c.unit and not is_known_unit(c.unit)})
+    if unknown:
+        # still usable as raw numbers; apply_mapping refuses them if they are mapped
+        warnings.warn(f"{path}: unknown unit(s) on {len(unknown)} channel(s): {', '.join(unknown[:6])}"
+                      f"{', ...' if len(unknown) > 6 else ''}", DataQualityWarning, stacklevel=3)
     p = Path(path)
     meta: dict[str, Any] = {
         "format": fmt,

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import json
 import mmap
+import re
 import struct
 import warnings
 import zlib
@@ -62,6 +63,29 @@ _MSG_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log t
 #: candidate (seconds, nanoseconds) paths of a message's own stamp, in order of preference
 STAMP_PATHS = (("header.stamp.sec", "header.stamp.nanosec"), ("timestamp.sec", "timestamp.nsec"),
                ("timestamp.seconds", "timestamp.nanos"), ("header.stamp.sec", "header.stamp.nsec"))
+
+
+#: units of ROS message fields by REP 103 (SI), matched on the end of the field path
+ROS_UNITS = (
+    (re.compile(r"(^|\.)orientation\.[xyzw]$"), "1"),
+    (re.compile(r"(^|\.)angular_velocity\.[xyz]$"), "rad/s"),
+    (re.compile(r"(^|\.)linear_acceleration\.[xyz]$"), "m/s^2"),
+    (re.compile(r"(^|\.)position\.[xyz]$"), "m"),
+    (re.compile(r"(^|\.)twist\.linear\.[xyz]$"), "m/s"),
+    (re.compile(r"(^|\.)twist\.angular\.[xyz]$"), "rad/s"),
+    (re.compile(r"(^|\.)fluid_pressure$"), "Pa"),
+    (re.compile(r"(^|\.)temperature$"), "degC"),
+    (re.compile(r"(^|\.)(latitude|longitude)$"), "deg"),
+    (re.compile(r"(^|\.)altitude$"), "m"),
+)
+
+
+def ros_unit(field: str) -> str:
+    """SI unit of a standard ROS message field (REP 103), ``""`` when not known."""
+    for pat, unit in ROS_UNITS:
+        if pat.search(field):
+            return unit
+    return ""
 
 
 # --------------------------------------------------------------------------- loading JSON
@@ -433,7 +457,7 @@ def read_mcap(
             collected, channels, schemas, how, header, file_meta = _collect_library(p, want, validate_crc)
         raw: list[RawChannel] = []
         topics_meta: dict[str, Any] = {}
-        for cid, col in collected.items():
+        for cid, col in sorted(collected.items()):  # channel-id order, whichever path
             ch = channels[cid]
             schema = schemas.get(ch.schema_id)
             cols, text, used = _channel_columns(col, schema, ch, where)
@@ -603,7 +627,8 @@ def _topic_channels(ch: Any, cols: dict[str, np.ndarray], text: dict[str, str], 
                 continue  # a field no message carries (NaN-only): nothing to keep
             tt, v = t[ok], v[ok]
         name = names.get(field) or f"{topic}/{field}"
-        out.append(RawChannel(name, tt, v, units.get(field, ""),
+        unit = units.get(field, ros_unit(field) if ch.message_encoding == "cdr" else "")
+        out.append(RawChannel(name, tt, v, unit,
                               {"topic": ch.topic, "field": field, "time_source": source}))
     for field, v in extra.items():
         if order is not None:

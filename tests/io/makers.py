@@ -1,0 +1,166 @@
+"""Small log files written by the tests themselves, one maker per format.
+
+Each maker returns the path and the truth it wrote (names -> (time s, values)),
+so tests can check readers against known content.
+"""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+
+from fdtool import Channel, FlightData
+from fdtool.io import write
+
+T0_NS = 1_700_000_000_000_000_000  # an epoch start, 2023-11-14
+
+
+def sample_flight(n: int = 500, dt: float = 0.01, seed: int = 3) -> FlightData:
+    """A canonical-named flight on one uniform time base."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * dt
+    return FlightData(
+        [
+            Channel("q", t, 0.1 * np.sin(2 * np.pi * 0.5 * t) + 0.001 * rng.normal(size=n), "rad/s"),
+            Channel("alpha", t, 3.0 + np.cos(t) + 0.01 * rng.normal(size=n), "deg"),
+            Channel("V", t, 40.0 + 0.1 * rng.normal(size=n), "m/s"),
+            Channel("de", t, np.where((t > 1) & (t < 2), 2.0, 0.0), "deg"),
+        ],
+        meta={"start_time_ns": T0_NS},
+    )
+
+
+def make_csv(path: Path) -> Path:
+    return write(sample_flight(), path)
+
+
+def make_parquet(path: Path) -> Path:
+    return write(sample_flight(), path)
+
+
+def make_json_mcap(path: Path, compression: str = "zstd", chunk_size: int = 1 << 20) -> Path:
+    return write(sample_flight(), path, compression=compression, chunk_size=chunk_size)
+
+
+def make_ros2_mcap(path: Path, n: int = 300, rate_hz: float = 100.0, stamp_offset_ns: int = 250_000,
+                   compression: str = "zstd", json_rate_hz: float = 10.0) -> tuple[Path, dict]:
+    """A ROS 2 Imu topic (CDR) plus a JSON topic; returns the path and the truth."""
+    from fdtool.io.mcap import write_ros2_imu_mcap
+
+    rng = np.random.default_rng(11)
+    t_ns = T0_NS + np.round(np.arange(n) / rate_hz * 1e9).astype(np.int64)
+    gyro = rng.normal(size=(n, 3))
+    acc = rng.normal(size=(n, 3)) + [0, 0, 9.81]
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    m = int(n * json_rate_hz / rate_hz)
+    tj = T0_NS + np.round(np.arange(m) / json_rate_hz * 1e9).astype(np.int64) + 3_000_000
+    air = {"V": 30 + rng.normal(size=m), "alpha": rng.normal(size=m)}
+    write_ros2_imu_mcap(path, t_ns, gyro, acc, q, topic="/imu/data", stamp_offset_ns=stamp_offset_ns,
+                        json_topics={"/air": (tj, air)}, compression=compression)
+    truth = {"t_ns": t_ns, "gyro": gyro, "acc": acc, "quat": q, "tj_ns": tj, "air": air,
+             "stamp_offset_ns": stamp_offset_ns}
+    return Path(path), truth
+
+
+# --------------------------------------------------------------------------- PX4 ULog (by hand)
+def _ulog_msg(msg_type: bytes, payload: bytes) -> bytes:
+    return struct.pack("<HB", len(payload), msg_type[0]) + payload
+
+
+def make_ulog(path: Path, n_att: int = 200, n_air: int = 40) -> tuple[Path, dict]:
+    """A small ULog: header, flag bits, formats, a parameter, two subscriptions, data, a text message.
+
+    Layout from the ULog specification (docs.px4.io "ULog File Format"):
+    16-byte header (magic ``ULog`` 01 12 35, version, timestamp µs), then messages
+    of ``uint16 size, uint8 type, payload``: B (flag bits), F (format), I (info),
+    P (parameter), A (add logged message), D (data), L (logged string).
+    """
+    start_us = 1_000_000
+    out = bytearray(b"ULog\x01\x12\x35" + bytes([1]) + struct.pack("<Q", start_us))
+    # B: flag bits (compat 8, incompat 8, appended offsets 3 x u64)
+    out += _ulog_msg(b"B", bytes(8) + bytes(8) + bytes(24))
+    out += _ulog_msg(b"I", bytes([len(b"char[4] sys_name")]) + b"char[4] sys_name" + b"PX4 ")
+    out += _ulog_msg(b"F", b"vehicle_attitude:uint64_t timestamp;float[4] q;float rollspeed;uint8_t[3] _padding0;")
+    out += _ulog_msg(b"F", b"airspeed:uint64_t timestamp;float true_airspeed_m_s;float confidence;")
+    key = b"float MPC_XY_VEL_MAX"
+    out += _ulog_msg(b"P", bytes([len(key)]) + key + struct.pack("<f", 12.5))
+    # A: multi_id u8, msg_id u16, name
+    out += _ulog_msg(b"A", struct.pack("<BH", 0, 0) + b"vehicle_attitude")
+    out += _ulog_msg(b"A", struct.pack("<BH", 0, 1) + b"airspeed")
+    out += _ulog_msg(b"A", struct.pack("<BH", 1, 2) + b"airspeed")
+    rng = np.random.default_rng(5)
+    t_att = start_us + 5000 + np.arange(n_att) * 4000          # 250 Hz
+    t_air = start_us + 7000 + np.arange(n_air) * 25000         # 40 Hz
+    q = rng.normal(size=(n_att, 4)).astype(np.float32)
+    roll = rng.normal(size=n_att).astype(np.float32)
+    v = (20 + rng.normal(size=n_air)).astype(np.float32)
+    v2 = (21 + rng.normal(size=n_air)).astype(np.float32)
+    events = []
+    for i in range(n_att):
+        events.append((int(t_att[i]), struct.pack("<H", 0) + struct.pack("<Q4ff3x", int(t_att[i]), *q[i], roll[i])))
+    for i in range(n_air):
+        events.append((int(t_air[i]), struct.pack("<H", 1) + struct.pack("<Qff", int(t_air[i]), v[i], 0.9)))
+        events.append((int(t_air[i]) + 1, struct.pack("<H", 2) + struct.pack("<Qff", int(t_air[i]) + 1, v2[i], 0.8)))
+    events.sort(key=lambda e: e[0])
+    for k, (t, payload) in enumerate(events):
+        out += _ulog_msg(b"D", payload)
+        if k == 10:
+            out += _ulog_msg(b"L", struct.pack("<BQ", ord("6"), t) + b"takeoff detected")
+    Path(path).write_bytes(bytes(out))
+    truth = {"t_att_us": t_att, "q": q, "roll": roll, "t_air_us": t_air, "v": v, "v2": v2}
+    return Path(path), truth
+
+
+# --------------------------------------------------------------------------- ArduPilot DataFlash (by hand)
+def _fmt_record(type_id: int, length: int, name: str, fmt: str, cols: str) -> bytes:
+    return (b"\xa3\x95\x80" + struct.pack("<BB", type_id, length) + name.encode().ljust(4, b"\0")
+            + fmt.encode().ljust(16, b"\0") + cols.encode().ljust(64, b"\0"))
+
+
+def make_dataflash(path: Path, n: int = 300, junk: bool = True) -> tuple[Path, dict]:
+    """A small DataFlash log: FMT records (FMT, UNIT, MULT, FMTU, IMU, ATT) and data.
+
+    FMT records are 89 bytes: head ``A3 95 80``, type, length, name[4], format[16],
+    columns[64].  IMU has an instance field ``I`` (two IMUs); ATT stores centidegrees
+    (``c``, scaled by 0.01) to check format scaling; units come from FMTU.
+    """
+    out = bytearray()
+    out += _fmt_record(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns")
+    # UNIT: TimeUS Q, Id b, Label Z ; MULT: TimeUS Q, Id b, Mult d ; FMTU: TimeUS Q, FmtType B, UnitIds N, MultIds N
+    out += _fmt_record(177, 3 + 8 + 1 + 64, "UNIT", "QbZ", "TimeUS,Id,Label")
+    out += _fmt_record(178, 3 + 8 + 1 + 8, "MULT", "Qbd", "TimeUS,Id,Mult")
+    out += _fmt_record(179, 3 + 8 + 1 + 16 + 16, "FMTU", "QBNN", "TimeUS,FmtType,UnitIds,MultIds")
+    out += _fmt_record(200, 3 + 8 + 1 + 6 * 4, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ")
+    out += _fmt_record(201, 3 + 8 + 2 + 2 + 4, "ATT", "Qccf", "TimeUS,Roll,Pitch,Yaw")
+
+    def rec(tid: int, payload: bytes) -> bytes:
+        return b"\xa3\x95" + bytes([tid]) + payload
+
+    for uid, label in ((ord("s"), "s"), (ord("E"), "rad/s"), (ord("o"), "m/s/s"), (ord("d"), "deg"),
+                       (ord("-"), ""), (ord("#"), "instance")):
+        out += rec(177, struct.pack("<Qb", 0, uid if uid < 128 else uid - 256) + label.encode().ljust(64, b"\0"))
+    for mid, mult in ((ord("-"), 0.0), (ord("F"), 1e-6), (ord("0"), 1.0), (ord("?"), 1.0), (ord("B"), 0.01)):
+        out += rec(178, struct.pack("<Qbd", 0, mid, mult))
+    out += rec(179, struct.pack("<QB", 0, 200) + b"s#EEEooo".ljust(16, b"\0") + b"F-??????".ljust(16, b"\0"))
+    out += rec(179, struct.pack("<QB", 0, 201) + b"sddd".ljust(16, b"\0") + b"FBB?".ljust(16, b"\0"))
+    rng = np.random.default_rng(9)
+    t_us = 2_000_000 + np.arange(n) * 10_000
+    gyro = rng.normal(size=(2, n, 3)).astype(np.float32)
+    acc = rng.normal(size=(2, n, 3)).astype(np.float32)
+    roll_cd = rng.integers(-9000, 9000, size=n).astype(np.int16)
+    pitch_cd = rng.integers(-3000, 3000, size=n).astype(np.int16)
+    yaw = rng.uniform(0, 360, size=n).astype(np.float32)
+    for i in range(n):
+        for inst in (0, 1):
+            out += rec(200, struct.pack("<QB6f", int(t_us[i]) + inst, inst, *gyro[inst, i], *acc[inst, i]))
+        if i % 2 == 0:
+            out += rec(201, struct.pack("<Qhhf", int(t_us[i]) + 5, roll_cd[i], pitch_cd[i], yaw[i]))
+        if junk and i == n // 2:
+            out += b"\x00\x11\x22"  # junk bytes: pymavlink prints 'bad header' for these
+    Path(path).write_bytes(bytes(out))
+    truth = {"t_us": t_us, "gyro": gyro, "acc": acc, "roll_deg": roll_cd * 0.01, "pitch_deg": pitch_cd * 0.01,
+             "yaw": yaw}
+    return Path(path), truth
