@@ -350,7 +350,8 @@ def process_flight(
 
         if settings.maneuvers.segments:
             manual = _stage("maneuvers", "fdtool.maneuvers", "manual_segments")
-            segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight))
+            segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight, ac,
+                                  settings.maneuvers))
             usable = segments
         else:
             detect = _stage("maneuvers", "fdtool.maneuvers", "detect_maneuvers")
