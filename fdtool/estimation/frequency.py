@@ -1,0 +1,553 @@
+"""Frequency-domain equation-error regression (seed 000 eqs. 3–12; Morelli, JGCD 2000).
+
+The model ``y(t) = Σ_j θ_j x_j(t) (+ bias)`` — or a row of the state equations,
+``ż_k = A_k x + B_k u`` — is Fourier transformed over each maneuver at ``M``
+chosen frequencies of the rigid-body band and fitted by complex least squares
+
+    θ̂ = [Re(XᴴX)]⁻¹ Re(XᴴY)                                   (seed 000 eq. 10)
+
+which is ordinary least squares on the ``2M`` real equations ``[Re; Im]``.
+
+Bias / trim.  The zero frequency is excluded, so a constant (trim, ``Cm_0``,
+sensor bias) is *not identifiable* here; the per-segment means of every signal
+are removed before transforming, which eliminates a bias exactly (a constant
+minus its mean is zero).  The time-domain method is the one that estimates
+biases.
+
+Derivatives.  A state derivative is never differentiated numerically: the
+transform of ``ż`` is ``jω Z(ω) + z(T) e^{−jωT} − z(0)``.  The boundary terms are
+handled per segment (``boundary="estimate"``: two real nuisance parameters, the
+mean-removed end values, so that noisy end samples do not enter; ``"measured"``:
+the measured end values; ``"ignore"``: dropped, as seed 000 does, which is only
+right when the maneuver starts and ends at rest).
+
+Standard errors.  Two covariances are reported:
+
+* ``conventional``: ``s² [Re(XᴴX)]⁻¹`` with ``s² = Σ|ê|² / (2M − p)``, i.e. the
+  residual variance *per real equation*.  Seed 000 eq. 12 divides the complex
+  sum by ``M − p``, which makes ``s²`` about twice the per-real-equation
+  variance (a complex residual has two real parts, each with half of E|e|²);
+  that value is kept as ``extra["stderr_seed_eq12"]``.  Either way the formula
+  assumes the ``2M`` real residuals are independent and equally scattered, which
+  fails in two ways in practice: frequencies spaced closer than ``1/T`` have
+  correlated transforms (the default 0.02 Hz spacing over a 15 s maneuver
+  oversamples ~3×, making the conventional σ too small by ~√3), and the
+  equation error is coloured (the transform of ``ż`` carries ``jω`` times the
+  measurement noise, so the residual spectrum rises like ω²).
+* ``colored`` (default): a sandwich ``G Aᵀ Σ_E A G`` with ``Σ_E`` the covariance
+  of the transformed residuals of a stationary equation error with spectrum
+  ``S(ω)``: ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and
+  ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)`` with the Dirichlet kernel
+  ``D(Δω) = dt Σ_i e^{−jΔω t_i}``.  ``S`` is estimated from ``|ê_k|²/T`` smoothed
+  over ``±3/T`` Hz, and scaled so that the expected residual sum of squares
+  ``tr((I − H) Σ_E)`` equals the observed one (the degrees-of-freedom
+  correction).  This is the frequency-domain counterpart of the coloured-residual
+  correction of the time-domain method; the residual degrees of freedom are
+  Satterthwaite's ``tr(RΣ)² / tr((RΣ)²)``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..dsp.fourier import fourier_transform
+from ..errors import ConfigError, EstimationError, IdentifiabilityWarning
+from .results import DerivativeTable, EstimationResult
+
+__all__ = ["fit_frequency_domain", "fit_state_space_row", "frequency_grid", "BOUNDARY", "STATE_ROW_PREFIX"]
+
+BOUNDARY = ("estimate", "measured", "ignore")
+COV_TYPES = ("colored", "conventional")
+
+#: Prefix of the dimensional derivatives of each state equation (docs/interfaces.md).
+STATE_ROW_PREFIX: dict[str, str] = {
+    "alpha": "Z", "w": "Z", "u": "X", "q": "M",
+    "beta": "Y", "v": "Y", "p": "L", "r": "N",
+}
+
+_COLLINEAR = 0.9  # |r| above which regressors are reported collinear (design.md)
+
+
+def frequency_grid(freq_min_hz: float, freq_max_hz: float, freq_step_hz: float) -> np.ndarray:
+    """Evenly spaced analysis frequencies ``f_min, f_min + df, ..., ≤ f_max``, Hz.
+
+    Parameters
+    ----------
+    freq_min_hz, freq_max_hz, freq_step_hz : float
+        Band and spacing, Hz (``EstimationSettings.freq_*``).
+
+    Raises
+    ------
+    ConfigError
+        A non-positive lower bound or step, or an empty band.
+    """
+    if not (freq_min_hz > 0 and freq_step_hz > 0 and freq_max_hz >= freq_min_hz):
+        raise ConfigError(f"estimation.freq_min_hz/freq_max_hz/freq_step_hz must satisfy 0 < min <= max and "
+                          f"step > 0, got {freq_min_hz}, {freq_max_hz}, {freq_step_hz}")
+    n = int(np.floor((freq_max_hz - freq_min_hz) / freq_step_hz + 1e-9)) + 1
+    return freq_min_hz + freq_step_hz * np.arange(n)
+
+
+@dataclass(frozen=True)
+class _SegmentFT:
+    """One segment's transformed equations ``Y = X θ + G β + e``."""
+
+    X: np.ndarray  # (M, p) complex
+    Y: np.ndarray  # (M,) complex
+    G: np.ndarray  # (M, q) complex nuisance regressors (boundary terms)
+    n: int  # samples
+    dt: float
+
+
+def _as_segments(a: Any, what: str, ndim: int) -> list[np.ndarray]:
+    """A single array or a sequence of per-segment arrays -> list of float arrays."""
+    if isinstance(a, np.ndarray) or (isinstance(a, (list, tuple)) and len(a) and np.isscalar(a[0])):
+        segs = [np.asarray(a, dtype=np.float64)]
+    elif isinstance(a, (list, tuple)):
+        segs = [np.asarray(s, dtype=np.float64) for s in a]
+    else:
+        segs = [np.asarray(a, dtype=np.float64)]
+    out = []
+    for i, s in enumerate(segs):
+        if ndim == 2 and s.ndim == 1:
+            s = s[:, None]
+        if s.ndim != ndim:
+            raise EstimationError(f"frequency-domain fit: {what} of segment {i} must be {ndim}-D, got shape {s.shape}")
+        if not np.all(np.isfinite(s)):
+            raise EstimationError(f"frequency-domain fit: {what} of segment {i} contains NaN or infinite values")
+        out.append(s)
+    return out
+
+
+def _omega_dirichlet(d_omega: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """``D(Δω) = dt Σ_{i<n} e^{−jΔω i dt}`` (complex), the transform of a rectangular window."""
+    x = d_omega * dt
+    small = np.abs(np.sin(x / 2)) < 1e-12
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # Σ_{i<n} e^{−jxi} = e^{−jx(n−1)/2} sin(nx/2)/sin(x/2)
+        val = np.exp(-1j * x * (n - 1) / 2) * np.sin(n * x / 2) / np.sin(x / 2)
+    # At x = 2πm the sum is n (times the phase, which is 1 there).
+    val = np.where(small, n * np.exp(-1j * x * (n - 1) / 2), val)
+    return dt * val
+
+
+def _stacked(Z: np.ndarray) -> np.ndarray:
+    """Complex (M, ...) -> real (2M, ...) ``[Re; Im]``."""
+    return np.concatenate([Z.real, Z.imag], axis=0)
+
+
+def _smooth_spectrum(raw: np.ndarray, f: np.ndarray, half_width_hz: float) -> np.ndarray:
+    """Moving average of ``raw`` over frequencies within ±half_width (any spacing)."""
+    w = (np.abs(f[:, None] - f[None, :]) <= half_width_hz + 1e-12).astype(float)
+    return (w @ raw) / w.sum(axis=1)
+
+
+def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int) -> dict[str, Any]:
+    """Least squares over stacked segments with conventional and coloured covariances."""
+    omega = 2 * np.pi * freqs_hz
+    m = freqs_hz.size
+    q_tot = sum(s.G.shape[1] for s in segs)
+    P = p + q_tot
+    # Nuisance columns sit after the p physical ones; build [X | G] per segment.
+    A_c = np.vstack([np.hstack([s.X, np.zeros((m, q_tot), dtype=complex)]) for s in segs])
+    c0 = 0
+    for i, s in enumerate(segs):
+        A_c[i * m:(i + 1) * m, p + c0:p + c0 + s.G.shape[1]] = s.G
+        c0 += s.G.shape[1]
+    Y_c = np.concatenate([s.Y for s in segs])
+    n_eq = 2 * Y_c.size
+    if n_eq <= P:
+        raise EstimationError(f"frequency-domain fit: {n_eq} real equations for {P} parameters; "
+                              f"use more frequencies or segments")
+    A = _stacked(A_c)
+    b = _stacked(Y_c)
+    # Column scaling before the QR-based solve keeps the result exact to rounding
+    # even when regressors differ by orders of magnitude (rad vs ft/s).
+    scale = np.sqrt(np.sum(A * A, axis=0))
+    if np.any(scale == 0) or not np.all(np.isfinite(scale)):
+        bad = int(np.flatnonzero(~(scale > 0))[0])
+        raise EstimationError(f"frequency-domain fit: regressor {bad} has no content in the frequency band "
+                              f"(constant or zero signal)")
+    As = A / scale
+    sv = np.linalg.svd(As, compute_uv=False)
+    if sv[-1] <= sv[0] * 1e-13:
+        raise EstimationError("frequency-domain fit: the regressors are linearly dependent in the frequency band")
+    theta_s, *_ = np.linalg.lstsq(As, b, rcond=None)
+    theta = theta_s / scale
+    G_inv = np.linalg.inv(As.T @ As) / np.outer(scale, scale)  # [Re(XᴴX)]⁻¹
+    G_inv = 0.5 * (G_inv + G_inv.T)
+    model_c = A_c @ theta
+    e_c = Y_c - model_c
+    rss = float(np.sum(np.abs(e_c) ** 2))
+
+    # Conventional: independent real equations with equal variance.
+    s2 = rss / (n_eq - P)
+    cov_conv = s2 * G_inv
+    cov_seed = rss / max(Y_c.size - P, 1) * G_inv  # seed 000 eq. 12 (complex sum / (m − p))
+
+    # Coloured: sandwich with a stationary equation error of spectrum S(ω).
+    T = np.array([s.n * s.dt for s in segs])
+    E = e_c.reshape(len(segs), m)
+    raw = np.sum(np.abs(E) ** 2, axis=0) / np.sum(T)  # pooled |E|²/T
+    S = _smooth_spectrum(raw, freqs_hz, 3.0 / float(np.mean(T)))
+    S = np.maximum(S, 1e-300)
+    sq = np.sqrt(np.outer(S, S))
+    AtSA = np.zeros((P, P))
+    tr_S = 0.0
+    tr_SS = 0.0
+    AtSSA = np.zeros((P, P))
+    for i, s in enumerate(segs):
+        C = sq * _omega_dirichlet(omega[:, None] - omega[None, :], s.n, s.dt)
+        Pm = sq * _omega_dirichlet(omega[:, None] + omega[None, :], s.n, s.dt)
+        Raa = 0.5 * (C + Pm).real
+        Rbb = 0.5 * (C - Pm).real
+        Rab = 0.5 * (Pm - C).imag
+        Sig = np.block([[Raa, Rab], [Rab.T, Rbb]])
+        Ai = _stacked(A_c[i * m:(i + 1) * m])
+        SA = Sig @ Ai
+        AtSA += Ai.T @ SA
+        AtSSA += SA.T @ SA
+        tr_S += float(np.trace(Sig))
+        tr_SS += float(np.sum(Sig * Sig))
+    GA = G_inv @ AtSA
+    tr_RS = tr_S - float(np.trace(GA))
+    tr_RSRS = tr_SS - 2.0 * float(np.sum(G_inv * AtSSA)) + float(np.sum(GA * GA.T))
+    if not tr_RS > 0:
+        kappa = 0.0
+        dof = float(n_eq - P)
+    else:
+        kappa = rss / tr_RS
+        dof = tr_RS ** 2 / tr_RSRS if tr_RSRS > 0 else float(n_eq - P)
+    cov_col = kappa * (G_inv @ AtSA @ G_inv)
+    cov_col = 0.5 * (cov_col + cov_col.T)
+
+    # Fit statistics in time-domain units: the RMS of the residual in the band
+    # (Parseval over both signs of frequency: mean square = 2 Σ |E|²/T Δf).
+    df = np.gradient(freqs_hz) if m > 1 else np.array([1.0 / float(np.mean(T))])
+    s_band2 = float(np.sum(2.0 * (np.abs(E) ** 2 / T[:, None]) * df[None, :]) / len(segs))
+    yss = float(np.sum(np.abs(Y_c) ** 2))
+    r2 = 1.0 - rss / yss if yss > 0 else float("nan")
+    n_eff = dof + P
+    pse = s_band2 * (1.0 + 2.0 * P / n_eff)
+    Xp = _stacked(A_c[:, :p])
+    norms = np.sqrt(np.sum(Xp * Xp, axis=0))
+    Xn = Xp / norms
+    corr = Xn.T @ Xn
+    svp = np.linalg.svd(Xn, compute_uv=False)
+    return {
+        "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed,
+        "s2": s2, "kappa": kappa, "dof": dof, "r2": r2, "s": float(np.sqrt(s_band2)), "pse": pse,
+        "condition_number": float(svp[0] / svp[-1]), "corr": corr, "measured": Y_c, "modelled": model_c,
+        "spectrum": kappa * S, "n_eq": n_eq, "P": P,
+    }
+
+
+def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_segs: list[np.ndarray] | None,
+                        dt: float, freqs_hz: np.ndarray, boundary: str, method: str,
+                        end_correction: bool | str) -> list[_SegmentFT]:
+    omega = 2 * np.pi * freqs_hz
+    out = []
+    for i, (Xs, ys) in enumerate(zip(X_segs, y_segs)):
+        n = Xs.shape[0]
+        if ys.shape[0] != n or (z_segs is not None and z_segs[i].shape[0] != n):
+            raise EstimationError(f"frequency-domain fit: segment {i} has regressors of {n} samples but an "
+                                  f"output of {ys.shape[0]}")
+        if n < 8:
+            raise EstimationError(f"frequency-domain fit: segment {i} has {n} samples; at least 8 are needed")
+        # Removing the means eliminates a bias exactly (see the module notes).
+        FX = fourier_transform(Xs - Xs.mean(axis=0), dt, freqs_hz, method, end_correction)
+        FY = fourier_transform(ys - ys.mean(), dt, freqs_hz, method, end_correction)
+        G = np.zeros((freqs_hz.size, 0), dtype=complex)
+        if z_segs is not None:
+            z = z_segs[i]
+            zc = z - z.mean()
+            FY = FY + 1j * omega * fourier_transform(zc, dt, freqs_hz, method, end_correction)
+            T = (n - 1) * dt
+            e_end = np.exp(-1j * omega * T)
+            F1 = fourier_transform(np.ones(n), dt, freqs_hz, method, end_correction)
+            # FT(ż − mean ż) = jω FT(z − z̄) + a e^{−jωT} − b − (a − b) FT(1)/T with a, b the
+            # mean-removed end values; move the boundary part to the right-hand side.
+            g_end = e_end - F1 / T
+            g_start = 1.0 - F1 / T
+            if boundary == "measured":
+                FY = FY + zc[-1] * g_end - zc[0] * g_start
+            elif boundary == "estimate":
+                # Y = Xθ − a g_end + b g_start: the coefficients are the nuisance parameters.
+                G = np.column_stack([g_end, g_start])
+        out.append(_SegmentFT(X=FX, Y=FY, G=G, n=n, dt=dt))
+    return out
+
+
+def _check_common(freqs_hz: Any, dt: float, names: Sequence[str], p: int, boundary: str,
+                  cov_type: str, confidence: float) -> np.ndarray:
+    f = np.atleast_1d(np.asarray(freqs_hz, dtype=np.float64))
+    if boundary not in BOUNDARY:
+        raise ConfigError(f"frequency-domain fit: boundary must be one of {BOUNDARY}, got {boundary!r}")
+    if cov_type not in COV_TYPES:
+        raise ConfigError(f"estimation.cov_type must be one of {COV_TYPES}, got {cov_type!r}")
+    if not 0 < confidence < 1:
+        raise ConfigError(f"estimation.confidence must be in (0, 1), got {confidence!r}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise EstimationError(f"frequency-domain fit: dt must be a positive number of seconds, got {dt!r}")
+    if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ConfigError("estimation.freq_min_hz/freq_max_hz: frequencies must be positive and finite "
+                          "(the zero frequency carries the bias, which is removed)")
+    if np.any(f >= 0.5 / dt):
+        raise ConfigError(f"estimation.freq_max_hz: {f.max():g} Hz is not below the Nyquist frequency "
+                          f"{0.5 / dt:g} Hz")
+    if np.unique(f).size != f.size:
+        raise ConfigError("estimation: analysis frequencies must be distinct")
+    if len(names) != p:
+        raise EstimationError(f"frequency-domain fit: {len(names)} names for {p} regressors")
+    return f
+
+
+def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[str] | None, model: str,
+                  confidence: float, cov_type: str, freqs_hz: np.ndarray, n_seg: int,
+                  segment_times: Sequence[tuple[float, float]], emit_warnings: bool,
+                  extra: Mapping[str, Any] | None = None) -> EstimationResult:
+    p = len(names)
+    cov_c = sol["cov_conv"][:p, :p]
+    cov_k = sol["cov_col"][:p, :p]
+    cov = cov_k if cov_type == "colored" else cov_c
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    se_conv = np.sqrt(np.clip(np.diag(cov_c), 0, None))
+    theta = sol["theta"][:p]
+    dof = max(int(round(sol["dof"])), 1)
+    table = DerivativeTable(names=tuple(names), values=theta, stderr=se, stderr_conventional=se_conv, cov=cov,
+                            dof=dof, confidence=confidence, method="fd", cov_type=cov_type,
+                            units=tuple(units) if units else (), model=model)
+    warn: list[str] = []
+    corr = sol["corr"]
+    for i in range(p):
+        for j in range(i + 1, p):
+            if abs(corr[i, j]) > _COLLINEAR:
+                warn.append(f"{model or 'fd'}: regressors {names[i]} and {names[j]} are collinear in the frequency "
+                            f"band (r = {corr[i, j]:.3f})")
+    for i, n in enumerate(names):
+        if se[i] > abs(theta[i]):
+            warn.append(f"{model or 'fd'}: {n} is poorly determined (stderr {se[i]:.3g} > |value| {abs(theta[i]):.3g})")
+    if np.isfinite(sol["r2"]) and sol["r2"] < 0.5:
+        warn.append(f"{model or 'fd'}: poor frequency-domain fit (R² = {sol['r2']:.3f})")
+    if emit_warnings:
+        for w in warn:
+            warnings.warn(w, IdentifiabilityWarning, stacklevel=3)
+    fit = {
+        "r2": float(sol["r2"]), "s": sol["s"], "pse": float(sol["pse"]),
+        "condition_number": sol["condition_number"], "n": int(sol["n_eq"]), "dof": dof,
+        "n_frequencies": int(freqs_hz.size), "n_segments": int(n_seg),
+        "s2_real_equation": float(sol["s2"]), "kappa": float(sol["kappa"]),
+    }
+    seg_index = np.repeat(np.arange(n_seg), freqs_hz.size)
+    ex = {
+        "segment_index": seg_index,
+        "nuisance": sol["theta"][p:],
+        "stderr_seed_eq12": np.sqrt(np.clip(np.diag(sol["cov_seed"][:p, :p]), 0, None)),
+        "stderr_colored": np.sqrt(np.clip(np.diag(cov_k), 0, None)),
+        "residual_spectrum": sol["spectrum"],
+    }
+    if extra:
+        ex.update(extra)
+    return EstimationResult(model=model, method="fd", table=table, fit=fit,
+                            frequency_hz=np.tile(freqs_hz, n_seg), measured=sol["measured"],
+                            modelled=sol["modelled"], regressors=tuple(names), correlation=corr,
+                            segments=tuple((float(a), float(b)) for a, b in segment_times),
+                            warnings=tuple(warn), extra=ex)
+
+
+def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | Sequence[np.ndarray], dt: float,
+                         freqs_hz: np.ndarray | Sequence[float], names: Sequence[str], model: str = "",
+                         units: Sequence[str] | None = None, confidence: float = 0.95, *,
+                         y_dot_of: np.ndarray | Sequence[np.ndarray] | None = None, boundary: str = "estimate",
+                         cov_type: str = "colored", segment_times: Sequence[tuple[float, float]] = (),
+                         method: str = "chirpz", end_correction: bool | str = True,
+                         emit_warnings: bool = True) -> EstimationResult:
+    """Frequency-domain equation-error fit of ``y (+ ż) = X θ`` (bias removed).
+
+    Parameters
+    ----------
+    X : array (N, p) or sequence of arrays (N_s, p), one per segment
+        Time-domain regressors, uniformly sampled at ``dt``, any units.
+    y : array (N,) or sequence of arrays (N_s,)
+        Time-domain output (e.g. ``Cm``); pass zeros when the output is only the
+        derivative ``ż`` of ``y_dot_of``.
+    dt : float
+        Sample interval, s.
+    freqs_hz : array_like (M,)
+        Analysis frequencies, Hz (positive, below Nyquist; see :func:`frequency_grid`).
+    names : sequence of str
+        Parameter names, one per column of ``X`` (``Cm_alpha``, ``M_q``...).
+    model : str
+        Model name (``"Cm"``, ``"q_dot"``...).
+    units : sequence of str, optional
+        Unit of each parameter.
+    confidence : float
+        Confidence level of the intervals.
+    y_dot_of : array (N,) or sequence, optional
+        A signal ``z`` whose time derivative is added to the output:
+        ``y + ż = Xθ``.  Its transform is ``jω Z(ω)`` plus boundary terms, so no
+        numerical differentiation is done.  Scale it beforehand (e.g.
+        ``Iyy q / (q̄ S c̄)`` for the ``q̇`` part of ``Cm``).
+    boundary : {"estimate", "measured", "ignore"}
+        Treatment of the boundary terms ``z(T) e^{−jωT} − z(0)`` of ``ż`` (see the
+        module notes); irrelevant without ``y_dot_of``.
+    cov_type : {"colored", "conventional"}
+        Covariance that ``stderr`` and the intervals use (both are reported).
+    segment_times : sequence of (float, float)
+        Time ranges of the segments, s (recorded in the result).
+    method, end_correction
+        Passed to :func:`fdtool.dsp.fourier.fourier_transform`.
+    emit_warnings : bool
+        Issue :class:`IdentifiabilityWarning` for the result's warnings.
+
+    Returns
+    -------
+    EstimationResult
+        ``method="fd"``; ``measured``/``modelled`` are the complex transforms of
+        the output and the fitted model (``[y]·s``) at ``frequency_hz`` (tiled per
+        segment, ``extra["segment_index"]``); ``fit`` has ``r2`` (of the
+        transforms), ``s`` (RMS residual in the band, ``[y]``), ``pse``,
+        ``condition_number`` (column-normalised regressors), ``n`` (real
+        equations), ``dof`` (effective residual degrees of freedom).
+
+    Raises
+    ------
+    EstimationError
+        Inconsistent shapes, non-finite data, too few equations, regressors without
+        content in the band or linearly dependent.
+    ConfigError
+        Bad frequencies, ``boundary``, ``cov_type`` or ``confidence``.
+    """
+    X_segs = _as_segments(X, "X", 2)
+    y_segs = _as_segments(y, "y", 1)
+    z_segs = _as_segments(y_dot_of, "y_dot_of", 1) if y_dot_of is not None else None
+    if len(y_segs) != len(X_segs) or (z_segs is not None and len(z_segs) != len(X_segs)):
+        raise EstimationError(f"frequency-domain fit: {len(X_segs)} regressor segments but {len(y_segs)} outputs")
+    p = X_segs[0].shape[1]
+    if any(s.shape[1] != p for s in X_segs):
+        raise EstimationError("frequency-domain fit: segments have different numbers of regressors")
+    f = _check_common(freqs_hz, dt, names, p, boundary, cov_type, confidence)
+    if units is not None and len(units) != p:
+        raise EstimationError(f"frequency-domain fit: {len(units)} units for {p} parameters")
+    segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction)
+    sol = _solve(segs, f, p)
+    return _build_result(sol, names, units, model, confidence, cov_type, f, len(segs), segment_times,
+                         emit_warnings, extra={"boundary": boundary if z_segs is not None else "none"})
+
+
+def _split_unit(unit: str) -> tuple[str, int]:
+    """``"rad/s"`` -> ``("rad", 1)``; ``"ft/s"`` -> ``("ft", 1)``; ``"rad"`` -> ``("rad", 0)``."""
+    u = unit.strip()
+    for suffix, k in (("/s^2", 2), ("/s2", 2), ("/s", 1)):
+        if u.endswith(suffix):
+            return u[: -len(suffix)] or "1", k
+    return u or "1", 0
+
+
+def _param_unit(row_unit: str, reg_unit: str) -> str:
+    """Unit of a state-space coefficient ``d(row)/dt / regressor`` (rad counted dimensionless)."""
+    num, k_row = _split_unit(row_unit)
+    den, k_reg = _split_unit(reg_unit)
+    k = 1 + k_row - k_reg
+    dimless = ("rad", "1", "")
+    if num == den or (num in dimless and den in dimless):
+        num, den = "1", "1"
+    top = "1" if num in dimless else num
+    parts = ([] if den in dimless else [den]) + ([] if k == 0 else ["s" if k == 1 else f"s^{k}"])
+    if not parts:
+        return top
+    return f"{top}/{parts[0]}" if len(parts) == 1 else f"{top}/({' '.join(parts)})"
+
+
+def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Sequence[np.ndarray], dt: float,
+                        freqs_hz: np.ndarray | Sequence[float], state_names: Sequence[str],
+                        input_names: Sequence[str], row: str, *, regressors: Sequence[str] | None = None,
+                        prefix: str | None = None, model: str | None = None,
+                        state_units: Sequence[str] | None = None, input_units: Sequence[str] | None = None,
+                        confidence: float = 0.95, boundary: str = "estimate", cov_type: str = "colored",
+                        segment_times: Sequence[tuple[float, float]] = (), method: str = "chirpz",
+                        end_correction: bool | str = True, emit_warnings: bool = True) -> EstimationResult:
+    """One row of ``ẋ = A x + B u`` in the frequency domain (seed 000 eqs. 1, 6, 8–12).
+
+    ``jω X_k(ω) = Σ_j A_kj X_j(ω) + Σ_l B_kl U_l(ω)`` at the analysis frequencies;
+    the left side is the transform of the measured state times ``jω`` (plus the
+    boundary terms), never a numerically differentiated signal.
+
+    Parameters
+    ----------
+    x : array (N, n_x) or sequence of per-segment arrays
+        Measured states (SI or the model's units; radians for angles).
+    u : array (N, n_u) or sequence of per-segment arrays
+        Measured inputs (rad).
+    dt : float
+        Sample interval, s.
+    freqs_hz : array_like
+        Analysis frequencies, Hz.
+    state_names, input_names : sequence of str
+        Canonical names of the columns of ``x`` and ``u`` (``alpha``, ``u``, ``q``,
+        ``theta``; ``de``...).
+    row : str
+        The state whose equation is fitted (one of ``state_names``).
+    regressors : sequence of str, optional
+        The states and inputs in the row (default: all of them).
+    prefix : str, optional
+        Derivative prefix; default from :data:`STATE_ROW_PREFIX` (``q`` → ``M``, so
+        ``M_alpha, M_u, M_q, M_de``; ``alpha`` → ``Z``...).
+    model : str, optional
+        Model name, default ``"<row>_dot"``.
+    state_units, input_units : sequence of str, optional
+        Units of the columns (for the parameter units); default ``rad`` / ``rad``.
+    confidence, boundary, cov_type, segment_times, method, end_correction, emit_warnings
+        As in :func:`fit_frequency_domain`.
+
+    Returns
+    -------
+    EstimationResult
+        Parameters ``<prefix>_<regressor>`` in the order of ``regressors``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown ``row`` or regressor names, no prefix for the row.
+    EstimationError
+        As :func:`fit_frequency_domain`.
+    """
+    x_segs = _as_segments(x, "x", 2)
+    u_segs = _as_segments(u, "u", 2)
+    if len(x_segs) != len(u_segs):
+        raise EstimationError(f"state-space row: {len(x_segs)} state segments but {len(u_segs)} input segments")
+    state_names = list(state_names)
+    input_names = list(input_names)
+    for i, (xs, us) in enumerate(zip(x_segs, u_segs)):
+        if xs.shape[1] != len(state_names) or us.shape[1] != len(input_names):
+            raise EstimationError(f"state-space row: segment {i} has {xs.shape[1]} states and {us.shape[1]} inputs "
+                                  f"but {len(state_names)} state names and {len(input_names)} input names")
+    if row not in state_names:
+        raise ConfigError(f"state-space row: row {row!r} is not one of the states {state_names}")
+    all_names = state_names + input_names
+    regs = list(regressors) if regressors is not None else all_names
+    unknown = [r for r in regs if r not in all_names]
+    if unknown:
+        raise ConfigError(f"state-space row: regressors {unknown} are not among the states/inputs {all_names}")
+    pre = prefix if prefix is not None else STATE_ROW_PREFIX.get(row)
+    if not pre:
+        raise ConfigError(f"state-space row: no derivative prefix known for the {row!r} equation; pass prefix=")
+    su = list(state_units) if state_units else ["rad"] * len(state_names)
+    iu = list(input_units) if input_units else ["rad"] * len(input_names)
+    all_units = su + iu
+    idx = [all_names.index(r) for r in regs]
+    X_segs = [np.hstack([xs, us])[:, idx] for xs, us in zip(x_segs, u_segs)]
+    z_segs = [xs[:, state_names.index(row)] for xs in x_segs]
+    y_segs = [np.zeros(xs.shape[0]) for xs in x_segs]
+    names = [f"{pre}_{r}" for r in regs]
+    row_unit = su[state_names.index(row)]
+    units = [_param_unit(row_unit, all_units[i]) for i in idx]
+    res = fit_frequency_domain(X_segs, y_segs, dt, freqs_hz, names, model=model or f"{row}_dot", units=units,
+                               confidence=confidence, y_dot_of=z_segs, boundary=boundary, cov_type=cov_type,
+                               segment_times=segment_times, method=method, end_correction=end_correction,
+                               emit_warnings=emit_warnings)
+    return res
