@@ -73,6 +73,11 @@ class CompatSettings:
         Estimate a constant wind.
     delays : bool
         Estimate time delays of the air-data channels.
+    confidence : float
+        Confidence level of the intervals and of the significance test.
+    cov_type : str
+        Standard error used for intervals: ``colored`` (coloured-residual corrected,
+        default) or ``conventional`` (Cramér–Rao bound).
     """
 
     enabled: bool = True
@@ -82,6 +87,8 @@ class CompatSettings:
     tol: float = 1e-8
     wind: bool = False
     delays: bool = False
+    confidence: float = 0.95
+    cov_type: str = "colored"
 
 
 @dataclass(frozen=True)
@@ -91,21 +98,50 @@ class ManeuverSettings:
     Attributes
     ----------
     window_s, step_s : float
-        Sliding-window length and step, s.
+        Sliding-window length and step, s (seed 002's batch "Length of Window";
+        the window is rounded to a whole number of steps).  Longer windows
+        resolve lower frequencies (resolution 1/window_s) but blur boundaries.
+        Defaults 4.0 and 0.5.
     snr_usable, snr_good : float
-        Signal-to-noise thresholds for "usable" and "good".
+        Signal-to-noise thresholds (RMS excursion from trim over the noise σ)
+        for "usable" and "good"; seed 002 and Klein & Morelli: 3 and 10.  A window
+        is a candidate only when an input and a response reach ``snr_usable``.
     corr_threshold : float
-        Regressor |r| above which a pair is collinear.
+        Regressor |r| at or above which a pair is collinear and the segment is
+        rated poor (seed 002: 0.9).
     power_threshold : float
-        Fraction of the window's input power that must lie in the modal band.
+        Fraction of the response's power above the noise that must lie in
+        ``band_hz`` for the window to count as exciting the modes (seed 002's
+        power-spectrum threshold, eqs. 2.25–2.26; higher demands inputs closer
+        to the modes).  Default 0.5.
     band_hz : tuple of float
-        Band of the aircraft's modes, Hz.
+        Band around the aircraft's modes, Hz.  Default (0.1, 3.0).
     min_duration_s : float
-        Shortest maneuver kept, s.
+        Shortest maneuver kept, s.  Default 2.0.
     merge_gap_s : float
-        Passing windows closer than this are merged, s.
+        Passing windows, and control activity, closer than this are merged, s.
+        Default 1.0.
     segments : tuple of (float, float)
         Manual segments (s from the flight start); when given they replace detection.
+    corr_rate_max : float
+        Largest mean change of the regressor correlations between windows, per s,
+        for a window to pass (seed 002's correlation rate: in trim the
+        correlations of sensor noise jump about; in a maneuver they are steady).
+        Default 1.0.
+    cond_good, cond_usable : float
+        Largest condition number (λmax/λmin of the regressor correlation matrix)
+        of a good / usable segment; 100 and 1000 are condition indices of 10 and
+        about 30, Belsley's "moderate" and "strong" collinearity.
+    activity_level : float
+        A control is active where it departs from trim by more than this
+        fraction of its peak excursion in the run (and by ``snr_usable`` σ);
+        sets the segment boundaries.  Default 0.05.
+    pad_s : float
+        Time added before and after the control activity of a segment, s.
+        Default 0.0 (the segment is the input).
+    trim_s : float
+        Span of the running median taken as the trim of each channel, s; much
+        longer than a maneuver so that maneuvers do not move it.  Default 20.0.
     """
 
     window_s: float = 4.0
@@ -118,6 +154,12 @@ class ManeuverSettings:
     min_duration_s: float = 2.0
     merge_gap_s: float = 1.0
     segments: tuple[tuple[float, float], ...] = ()
+    corr_rate_max: float = 1.0
+    cond_good: float = 100.0
+    cond_usable: float = 1000.0
+    activity_level: float = 0.05
+    pad_s: float = 0.0
+    trim_s: float = 20.0
 
 
 @dataclass(frozen=True)
