@@ -224,3 +224,45 @@ def lazy_import(module: str, extra: str, path: Path | str, what: str) -> Any:
         raise ReaderError(
             f"{path}: reading {what} needs the '{extra}' extra: pip install 'fdtool[{extra}]'"
         ) from None
+
+
+class stdout_to_stderr:
+    """Send everything written to stdout, at the file-descriptor level too, to stderr.
+
+    pymavlink's C indexer and pyulog print diagnostics ("bad header ...") to the
+    process stdout; with ``fdtool info --json`` that would corrupt the JSON, and
+    ``contextlib.redirect_stdout`` cannot catch output of C code.  So fd 1 is
+    pointed at fd 2 (``os.dup2``) for the duration, and ``sys.stdout`` at
+    ``sys.stderr`` for Python-level prints.
+    """
+
+    def __enter__(self) -> "stdout_to_stderr":
+        import os
+        import sys
+
+        self._saved_sys = sys.stdout
+        try:
+            sys.stdout.flush()
+        except (AttributeError, ValueError, OSError):
+            pass
+        self._saved_fd = None
+        try:
+            self._saved_fd = os.dup(1)
+            os.dup2(2, 1)
+        except OSError:
+            self._saved_fd = None
+        sys.stdout = sys.stderr
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        import os
+        import sys
+
+        try:
+            sys.stderr.flush()
+        except (AttributeError, ValueError, OSError):
+            pass
+        if self._saved_fd is not None:
+            os.dup2(self._saved_fd, 1)
+            os.close(self._saved_fd)
+        sys.stdout = self._saved_sys

@@ -99,8 +99,8 @@ def make_ulog(path: Path, n_att: int = 200, n_air: int = 40) -> tuple[Path, dict
     v = (20 + rng.normal(size=n_air)).astype(np.float32)
     v2 = (21 + rng.normal(size=n_air)).astype(np.float32)
     events = []
-    for i in range(n_att):
-        events.append((int(t_att[i]), struct.pack("<H", 0) + struct.pack("<Q4ff3x", int(t_att[i]), *q[i], roll[i])))
+    for i in range(n_att):  # trailing padding of a format is not logged (ULog spec)
+        events.append((int(t_att[i]), struct.pack("<H", 0) + struct.pack("<Q4ff", int(t_att[i]), *q[i], roll[i])))
     for i in range(n_air):
         events.append((int(t_air[i]), struct.pack("<H", 1) + struct.pack("<Qff", int(t_air[i]), v[i], 0.9)))
         events.append((int(t_air[i]) + 1, struct.pack("<H", 2) + struct.pack("<Qff", int(t_air[i]) + 1, v2[i], 0.8)))
@@ -120,7 +120,7 @@ def _fmt_record(type_id: int, length: int, name: str, fmt: str, cols: str) -> by
             + fmt.encode().ljust(16, b"\0") + cols.encode().ljust(64, b"\0"))
 
 
-def make_dataflash(path: Path, n: int = 300, junk: bool = True) -> tuple[Path, dict]:
+def make_dataflash(path: Path, n: int = 300, junk: bool = True, variant: bool = False) -> tuple[Path, dict]:
     """A small DataFlash log: FMT records (FMT, UNIT, MULT, FMTU, IMU, ATT) and data.
 
     FMT records are 89 bytes: head ``A3 95 80``, type, length, name[4], format[16],
@@ -133,8 +133,13 @@ def make_dataflash(path: Path, n: int = 300, junk: bool = True) -> tuple[Path, d
     out += _fmt_record(177, 3 + 8 + 1 + 64, "UNIT", "QbZ", "TimeUS,Id,Label")
     out += _fmt_record(178, 3 + 8 + 1 + 8, "MULT", "Qbd", "TimeUS,Id,Mult")
     out += _fmt_record(179, 3 + 8 + 1 + 16 + 16, "FMTU", "QBNN", "TimeUS,FmtType,UnitIds,MultIds")
-    out += _fmt_record(200, 3 + 8 + 1 + 6 * 4, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ")
+    if variant:  # another firmware: a temperature field first, columns in another order
+        out += _fmt_record(200, 3 + 8 + 4 + 1 + 6 * 4, "IMU", "QfBffffff", "TimeUS,T,I,AccX,AccY,AccZ,GyrX,GyrY,GyrZ")
+    else:
+        out += _fmt_record(200, 3 + 8 + 1 + 6 * 4, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ")
     out += _fmt_record(201, 3 + 8 + 2 + 2 + 4, "ATT", "Qccf", "TimeUS,Roll,Pitch,Yaw")
+    out += _fmt_record(202, 3 + 8 + 16 + 4, "PARM", "QNf", "TimeUS,Name,Value")
+    out += _fmt_record(203, 3 + 8 + 64, "MSG", "QZ", "TimeUS,Message")
 
     def rec(tid: int, payload: bytes) -> bytes:
         return b"\xa3\x95" + bytes([tid]) + payload
@@ -144,7 +149,12 @@ def make_dataflash(path: Path, n: int = 300, junk: bool = True) -> tuple[Path, d
         out += rec(177, struct.pack("<Qb", 0, uid if uid < 128 else uid - 256) + label.encode().ljust(64, b"\0"))
     for mid, mult in ((ord("-"), 0.0), (ord("F"), 1e-6), (ord("0"), 1.0), (ord("?"), 1.0), (ord("B"), 0.01)):
         out += rec(178, struct.pack("<Qbd", 0, mid, mult))
-    out += rec(179, struct.pack("<QB", 0, 200) + b"s#EEEooo".ljust(16, b"\0") + b"F-??????".ljust(16, b"\0"))
+    if variant:
+        out += rec(179, struct.pack("<QB", 0, 200) + b"s-#oooEEE".ljust(16, b"\0") + b"F--??????".ljust(16, b"\0"))
+    else:
+        out += rec(179, struct.pack("<QB", 0, 200) + b"s#EEEooo".ljust(16, b"\0") + b"F-??????".ljust(16, b"\0"))
+    out += rec(202, struct.pack("<Q", 1000) + b"ARSPD_FBW_MIN".ljust(16, b"\0") + struct.pack("<f", 9.0))
+    out += rec(203, struct.pack("<Q", 1500) + b"ArduPlane V4.5.0".ljust(64, b"\0"))
     out += rec(179, struct.pack("<QB", 0, 201) + b"sddd".ljust(16, b"\0") + b"FBB?".ljust(16, b"\0"))
     rng = np.random.default_rng(9)
     t_us = 2_000_000 + np.arange(n) * 10_000
@@ -155,7 +165,10 @@ def make_dataflash(path: Path, n: int = 300, junk: bool = True) -> tuple[Path, d
     yaw = rng.uniform(0, 360, size=n).astype(np.float32)
     for i in range(n):
         for inst in (0, 1):
-            out += rec(200, struct.pack("<QB6f", int(t_us[i]) + inst, inst, *gyro[inst, i], *acc[inst, i]))
+            if variant:
+                out += rec(200, struct.pack("<QfB6f", int(t_us[i]) + inst, 25.0, inst, *acc[inst, i], *gyro[inst, i]))
+            else:
+                out += rec(200, struct.pack("<QB6f", int(t_us[i]) + inst, inst, *gyro[inst, i], *acc[inst, i]))
         if i % 2 == 0:
             out += rec(201, struct.pack("<Qhhf", int(t_us[i]) + 5, roll_cd[i], pitch_cd[i], yaw[i]))
         if junk and i == n // 2:

@@ -26,7 +26,7 @@ def _path(kind, tmp_path):
     raise AssertionError(kind)
 
 
-@pytest.mark.parametrize("kind", ["csv", "parquet", "mcap-json", "mcap-ros2"])
+@pytest.mark.parametrize("kind", ["csv", "parquet", "mcap-json", "mcap-ros2", "ulog", "dataflash"])
 def test_conformance(kind, tmp_path):
     path, fmt = _path(kind, tmp_path)
     check_reader(path, fmt)
