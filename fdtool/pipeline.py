@@ -315,6 +315,11 @@ def process_flight(
                 out.timings[name] = out.timings.get(name, 0.0) + time.perf_counter() - t0
                 collected.extend(f"{name}: {w.message}" for w in caught)
 
+    def need(name: str, module: str, attr: str) -> Callable[..., Any]:
+        nonlocal stage
+        stage = name
+        return _stage(name, module, attr)
+
     t_all = time.perf_counter()
     try:
         ac = timed("aircraft", load_aircraft, aircraft)
@@ -323,7 +328,7 @@ def process_flight(
         if not path.exists():
             raise ReaderError(f"{path}: no such file")
         out.input_sha256 = timed("hash", file_sha256, path)
-        read = _stage("read", "fdtool.io", "read")
+        read = need("read", "fdtool.io", "read")
         raw = timed("read", read, path)
         out.flight_id = raw.flight_id or fid
         dest = Path(out_dir) / out.flight_id if out_dir is not None else None
@@ -342,19 +347,19 @@ def process_flight(
 
         compat = None
         if settings.compat.enabled:
-            reconstruct = _stage("compat", "fdtool.kinematics", "reconstruct")
+            reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
             compat = timed("compat", reconstruct, flight, ac, settings.compat)
             collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
             if settings.compat.apply and getattr(compat, "corrected", None) is not None:
                 flight = compat.corrected
 
         if settings.maneuvers.segments:
-            manual = _stage("maneuvers", "fdtool.maneuvers", "manual_segments")
+            manual = need("maneuvers", "fdtool.maneuvers", "manual_segments")
             segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight, ac,
                                   settings.maneuvers))
             usable = segments
         else:
-            detect = _stage("maneuvers", "fdtool.maneuvers", "detect_maneuvers")
+            detect = need("maneuvers", "fdtool.maneuvers", "detect_maneuvers")
             segments = list(timed("maneuvers", detect, flight, ac, settings.maneuvers))
             usable = [s for s in segments if getattr(s, "rating", "usable") != "poor"]
         out.segments = tuple(segments)
@@ -363,7 +368,7 @@ def process_flight(
                 f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
                 f"give maneuvers with --segment START:END or check [maneuvers] settings")
 
-        estimate = _stage("estimation", "fdtool.estimation", "estimate")
+        estimate = need("estimation", "fdtool.estimation", "estimate")
         results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
         if not results:
             raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")

@@ -63,7 +63,8 @@ def plot_model_fit(result: Any, ax: Any = None) -> Figure:
         axes[1].set_ylabel("residual", fontsize=8)
         axes[1].set_xlabel("time [s]" if result.time is not None else "sample")
         axes[1].grid(True, lw=0.3)
-    fig.tight_layout()
+    # fixed margins: tight_layout costs more than drawing the figure on a busy machine
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.12, hspace=0.12)
     return fig
 
 
@@ -86,55 +87,75 @@ def _plot_fd(result: Any, meas: np.ndarray, mod: np.ndarray, ax: Any) -> Figure:
         axes[1].set_ylabel("phase [deg]", fontsize=8)
         axes[1].set_xlabel("frequency [Hz]")
         axes[1].grid(True, lw=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.12, hspace=0.12)
     return fig
 
 
 def plot_estimates(results: Sequence[Any], truth: Mapping[str, float] | None = None, ax: Any = None) -> Figure:
-    """Estimates with their confidence intervals, the methods side by side.
+    """Estimates with their confidence intervals, the methods side by side, one panel per parameter.
+
+    Parameters differ by orders of magnitude (a bias next to a damping derivative),
+    so each gets its own panel and scale.
 
     Parameters
     ----------
     results : sequence of EstimationResult
         Results of one model by one or several methods.
     truth : mapping, optional
-        Known values by parameter name (simulation truth), drawn as black bars.
+        Known values by parameter name (simulation truth), drawn as dashed lines.
     ax : Axes, optional
+        Draw all parameters into this one axes (shared scale) instead of panels.
     """
     names: list[str] = []
     for r in results:
         for n in r.table.names:
             if n not in names:
                 names.append(n)
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(max(4.0, 0.9 * len(names) + 2), 3.2))
-    else:
-        fig = ax.figure
     k = max(1, len(results))
-    width = 0.6 / k
-    y = np.arange(len(names), dtype=float)
-    for j, r in enumerate(results):
-        t = r.table
-        ci = t.conf_int() if len(t) else np.zeros((0, 2))
-        idx = np.array([names.index(n) for n in t.names], dtype=float)
-        off = (j - (k - 1) / 2) * width
-        # normalise each parameter by its largest |value| so very different magnitudes share one axis
-        ax.errorbar(idx + off, t.values, yerr=np.abs(ci - t.values[:, None]).T, fmt="o", ms=4, capsize=3,
-                    color=METHOD_COLOURS.get(r.method, f"C{j}"),
-                    label=f"{r.method} ({t.confidence:.0%} CI, {t.cov_type} σ)")
-    if truth:
-        for i, n in enumerate(names):
-            if n in truth and truth[n] is not None:
-                ax.hlines(float(truth[n]), i - 0.4, i + 0.4, color="k", lw=1.5,
-                          label="truth" if i == 0 or "truth" not in ax.get_legend_handles_labels()[1] else None)
-    ax.set_xticks(y)
-    ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
-    ax.axhline(0, color="0.5", lw=0.5)
-    ax.grid(True, axis="y", lw=0.3)
+    if ax is not None:
+        fig, axes = ax.figure, None
+    else:
+        ncol = min(4, max(1, len(names)))
+        nrow = int(np.ceil(len(names) / ncol)) if names else 1
+        fig, a = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, 2.1 * nrow + 0.6), squeeze=False)
+        axes = list(a.ravel())
+        for extra in axes[len(names):]:
+            extra.set_visible(False)
+    for i, n in enumerate(names):
+        a = ax if axes is None else axes[i]
+        x0 = float(i) if axes is None else 0.0
+        for j, r in enumerate(results):
+            t = r.table
+            if n not in t:
+                continue
+            q = t.index(n)
+            lo, hi = t.conf_int()[q]
+            off = x0 + (j - (k - 1) / 2) * 0.3
+            a.errorbar([off], [t.values[q]], yerr=[[t.values[q] - lo], [hi - t.values[q]]], fmt="o", ms=4,
+                       capsize=3, color=METHOD_COLOURS.get(r.method, f"C{j}"),
+                       label=f"{r.method} ({t.confidence:.0%} CI, {t.cov_type} σ)")
+        if truth and n in truth and truth[n] is not None:
+            a.hlines(float(truth[n]), x0 - 0.4, x0 + 0.4, color="k", lw=1.2, ls="--", label="truth")
+        if axes is not None:
+            a.set_title(n, fontsize=9)
+            a.set_xticks([])
+            a.set_xlim(-0.6, 0.6)
+            a.tick_params(labelsize=7)
+            a.ticklabel_format(axis="y", useOffset=False)
+            a.grid(True, axis="y", lw=0.3)
+    if axes is None:
+        ax.set_xticks(np.arange(len(names)))
+        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
+    first = ax if axes is None else (axes[0] if names else None)
+    if first is not None:
+        h, lab = first.get_legend_handles_labels()
+        uniq = dict(zip(lab, h))
+        fig.legend(list(uniq.values()), list(uniq.keys()), loc="lower center", ncol=len(uniq), fontsize=7,
+                   frameon=False)
     model = results[0].model if results else ""
-    ax.set_title(f"{model}: estimates with intervals", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.suptitle(f"{model}: estimates with intervals", fontsize=10, y=0.995)
+    h_in = fig.get_figheight()
+    fig.subplots_adjust(left=0.08, right=0.98, top=1 - 0.55 / h_in, bottom=0.35 / h_in, wspace=0.6, hspace=0.5)
     return fig
 
 
@@ -170,7 +191,7 @@ def plot_estimate_history(history: Mapping[str, Any], truth: Mapping[str, float]
         a.grid(True, lw=0.3)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle("Recursive frequency-domain estimates ± σ", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.93, bottom=0.08, hspace=0.15)
     return fig
 
 
@@ -213,5 +234,5 @@ def plot_campaign(rows: Sequence[Mapping[str, Any]], parameter: str, condition: 
     ax.set_title(f"{parameter} across flights (95 % intervals)", fontsize=9)
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.3 if not condition else 0.16)
     return fig

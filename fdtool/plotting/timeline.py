@@ -79,5 +79,6 @@ def plot_timeline(flight: Any, segments: Sequence[Any] = (), ax: Any = None,
                  ha="center", va="bottom", fontsize=7)
     axes[-1].set_xlabel("time from flight start [s]")
     fig.suptitle("Time histories (bands: maneuvers; green good, orange usable, red poor)", fontsize=10)
-    fig.tight_layout()
+    # fixed margins: tight_layout costs more than drawing the figure on a busy machine
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.95, bottom=0.06 if ax is None else 0.15, hspace=0.12)
     return fig

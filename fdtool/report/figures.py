@@ -205,5 +205,5 @@ def _plot_compat_fallback(compat: Any) -> Any:
     ax.set_title("Compatibility residuals per output (SI units)", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, axis="y", lw=0.3)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.12, right=0.98, top=0.9, bottom=0.15)
     return fig

@@ -1,0 +1,137 @@
+"""The result of a data-compatibility run: :class:`CompatibilityResult`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..flight import FlightData
+
+#: columns of :attr:`CompatibilityResult.table` (the first seven are the contract of docs/interfaces.md)
+TABLE_COLUMNS = ("parameter", "value", "stderr", "ci_low", "ci_high", "significant", "determined",
+                 "nominal", "stderr_conventional", "unit", "note")
+
+
+def _clean(x: Any) -> Any:
+    """JSON-ready form: NaN/inf become None, numpy scalars become Python numbers."""
+    if isinstance(x, Mapping):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [_clean(v) for v in x.tolist()]
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    return x
+
+
+@dataclass(frozen=True)
+class CompatibilityResult:
+    """Instrument errors found by kinematic reconstruction, and the corrected flight.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per instrument-error parameter: ``parameter, value, stderr, ci_low, ci_high,
+        significant, determined`` plus ``nominal`` (value meaning "no error": 1 for scale
+        factors, 0 otherwise), ``stderr_conventional`` (Cramér–Rao bound, white residuals),
+        ``unit`` (SI) and ``note``.  ``stderr`` is the standard error the intervals use
+        (see ``cov_type``).  Undetermined parameters have ``value = NaN`` and
+        ``determined = False``.
+    residuals : dict
+        Per output channel: ``rms``, ``mean``, ``std`` of measured − reconstructed (SI units)
+        and ``unit``.
+    corrected : FlightData
+        The input flight with the estimated errors removed (same channel names).
+    initial_states : pandas.DataFrame
+        Estimated initial states per segment (``segment, state, value, stderr, unit``).
+    segments : list of (float, float)
+        Segments fitted, s.
+    time : numpy.ndarray
+        Time of the fitted samples, s (segments concatenated).
+    measured, reconstructed : dict of str to numpy.ndarray
+        Output channels on ``time`` (SI), for plots.
+    warnings : tuple of str
+        Warnings raised during the run.
+    skipped : list of (str, str)
+        Checks (parameters, corrections) that could not run, with the reason.
+    info : dict
+        Fit details: ``iterations``, ``converged``, ``cov_type``, ``lags`` (coloured-residual
+        correction), ``outputs``, ``inputs``, ``mode`` (``"air data"`` or ``"inertial"``),
+        ``wind`` (for the no-vane mode), ``cost``.
+    """
+
+    table: pd.DataFrame
+    residuals: dict[str, dict[str, Any]]
+    corrected: FlightData
+    initial_states: pd.DataFrame
+    segments: list[tuple[float, float]]
+    time: np.ndarray
+    measured: dict[str, np.ndarray]
+    reconstructed: dict[str, np.ndarray]
+    warnings: tuple[str, ...] = ()
+    skipped: list[tuple[str, str]] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def value(self, name: str) -> float:
+        """Estimated value of parameter ``name`` (SI; NaN when undetermined)."""
+        row = self.table.loc[self.table["parameter"] == name]
+        if row.empty:
+            raise KeyError(f"no compatibility parameter {name!r}")
+        return float(row["value"].iloc[0])
+
+    def stderr(self, name: str) -> float:
+        """Standard error of parameter ``name`` (SI; NaN when undetermined)."""
+        row = self.table.loc[self.table["parameter"] == name]
+        if row.empty:
+            raise KeyError(f"no compatibility parameter {name!r}")
+        return float(row["stderr"].iloc[0])
+
+    def summary(self) -> str:
+        """A human-readable table (angles in deg, rates in deg/s)."""
+        lines = [f"data compatibility: {len(self.table)} parameters, {len(self.segments)} segment(s), "
+                 f"mode {self.info.get('mode', '?')}, converged={self.info.get('converged')}"]
+        for _, row in self.table.iterrows():
+            f, u = _human(row["unit"])
+            if not row["determined"]:
+                lines.append(f"  {row['parameter']:<12} undetermined  ({row['note']})")
+                continue
+            star = " *" if row["significant"] else ""
+            lines.append(f"  {row['parameter']:<12} {row['value'] * f:>10.4g} ± {row['stderr'] * f:<9.3g} {u}{star}")
+        for name, r in self.residuals.items():
+            f, u = _human(r["unit"])
+            lines.append(f"  residual {name:<6} rms {r['rms'] * f:.4g} {u}  mean {r['mean'] * f:.3g}")
+        for check, reason in self.skipped:
+            lines.append(f"  skipped {check}: {reason}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (goes to ``compat.json``); NaN becomes ``null``."""
+        return _clean({
+            "parameters": self.table.to_dict(orient="records"),
+            "initial_states": self.initial_states.to_dict(orient="records"),
+            "residuals": self.residuals,
+            "segments": [list(s) for s in self.segments],
+            "warnings": list(self.warnings),
+            "skipped": [{"check": c, "reason": r} for c, r in self.skipped],
+            "info": self.info,
+            "flight_id": self.corrected.flight_id,
+        })
+
+
+def _human(unit: str) -> tuple[float, str]:
+    """Factor and unit to show an SI quantity to a person."""
+    if unit == "rad":
+        return 180.0 / math.pi, "deg"
+    if unit == "rad/s":
+        return 180.0 / math.pi, "deg/s"
+    return 1.0, unit
