@@ -205,7 +205,7 @@ class ReportSettings:
     Attributes
     ----------
     figures : bool
-        Write PNG figures.
+        Draw the figures (PNG files under ``figures/`` and embedded in the HTML).
     html : bool
         Write ``report.html``.
     dpi : int

@@ -90,7 +90,8 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         atomic_write_text(folder / "compat.json", dumps_json(compat_dict(outcome.compat))),
     ]
     rep = settings.report
-    figs = make_figures(outcome, truth=truth, dpi=rep.dpi) if (rep.figures or rep.html) else []
+    # figures=false also leaves them out of the HTML (a quick report for batches of many flights)
+    figs = make_figures(outcome, truth=truth, dpi=rep.dpi) if rep.figures else []
     if rep.figures:
         for f in figs:
             written.append(atomic_write_bytes(folder / "figures" / f.name, f.png))
