@@ -54,11 +54,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..channels import CANONICAL
 from ..dsp.fourier import fourier_transform
 from ..errors import ConfigError, EstimationError, IdentifiabilityWarning
 from .results import DerivativeTable, EstimationResult
 
-__all__ = ["fit_frequency_domain", "fit_state_space_row", "frequency_grid", "BOUNDARY", "STATE_ROW_PREFIX"]
+__all__ = ["fit_frequency_domain", "fit_state_space_row", "state_row_problem", "frequency_grid", "BOUNDARY", "STATE_ROW_PREFIX"]
 
 BOUNDARY = ("estimate", "measured", "ignore")
 COV_TYPES = ("colored", "conventional")
@@ -463,6 +464,51 @@ def _param_unit(row_unit: str, reg_unit: str) -> str:
     return f"{top}/{parts[0]}" if len(parts) == 1 else f"{top}/({' '.join(parts)})"
 
 
+def state_row_problem(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Sequence[np.ndarray],
+                      state_names: Sequence[str], input_names: Sequence[str], row: str,
+                      regressors: Sequence[str] | None = None, prefix: str | None = None,
+                      state_units: Sequence[str] | None = None, input_units: Sequence[str] | None = None
+                      ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], list[str], list[str]]:
+    """Regressors, zero outputs, differentiated state, names and units of one state-space row.
+
+    Shared by :func:`fit_state_space_row` and the recursive estimator; see
+    :func:`fit_state_space_row` for the parameters.  Returns per-segment lists
+    ``(X_segs, y_segs, z_segs)`` and the parameter ``names`` and ``units``.
+    """
+    x_segs = _as_segments(x, "x", 2)
+    u_segs = _as_segments(u, "u", 2)
+    if len(x_segs) != len(u_segs):
+        raise EstimationError(f"state-space row: {len(x_segs)} state segments but {len(u_segs)} input segments")
+    state_names = list(state_names)
+    input_names = list(input_names)
+    for i, (xs, us) in enumerate(zip(x_segs, u_segs)):
+        if xs.shape[1] != len(state_names) or us.shape[1] != len(input_names):
+            raise EstimationError(f"state-space row: segment {i} has {xs.shape[1]} states and {us.shape[1]} inputs "
+                                  f"but {len(state_names)} state names and {len(input_names)} input names")
+    if row not in state_names:
+        raise ConfigError(f"state-space row: row {row!r} is not one of the states {state_names}")
+    all_names = state_names + input_names
+    regs = list(regressors) if regressors is not None else all_names
+    unknown = [r for r in regs if r not in all_names]
+    if unknown:
+        raise ConfigError(f"state-space row: regressors {unknown} are not among the states/inputs {all_names}")
+    pre = prefix if prefix is not None else STATE_ROW_PREFIX.get(row)
+    if not pre:
+        raise ConfigError(f"state-space row: no derivative prefix known for the {row!r} equation; pass prefix=")
+    # Default units are those of the canonical vocabulary (SI); unknown names count as rad.
+    su = list(state_units) if state_units else [CANONICAL.get(n, ("rad",))[0] for n in state_names]
+    iu = list(input_units) if input_units else [CANONICAL.get(n, ("rad",))[0] for n in input_names]
+    all_units = su + iu
+    idx = [all_names.index(r) for r in regs]
+    X_segs = [np.hstack([xs, us])[:, idx] for xs, us in zip(x_segs, u_segs)]
+    z_segs = [xs[:, state_names.index(row)] for xs in x_segs]
+    y_segs = [np.zeros(xs.shape[0]) for xs in x_segs]
+    names = [f"{pre}_{r}" for r in regs]
+    row_unit = su[state_names.index(row)]
+    units = [_param_unit(row_unit, all_units[i]) for i in idx]
+    return X_segs, y_segs, z_segs, names, units
+
+
 def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Sequence[np.ndarray], dt: float,
                         freqs_hz: np.ndarray | Sequence[float], state_names: Sequence[str],
                         input_names: Sequence[str], row: str, *, regressors: Sequence[str] | None = None,
@@ -500,7 +546,8 @@ def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Se
     model : str, optional
         Model name, default ``"<row>_dot"``.
     state_units, input_units : sequence of str, optional
-        Units of the columns (for the parameter units); default ``rad`` / ``rad``.
+        Units of the columns (for the parameter units); default the canonical
+        SI units of the names (``rad``, ``m/s``, ``rad/s``).
     confidence, boundary, cov_type, segment_times, method, end_correction, emit_warnings
         As in :func:`fit_frequency_domain`.
 
@@ -516,36 +563,8 @@ def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Se
     EstimationError
         As :func:`fit_frequency_domain`.
     """
-    x_segs = _as_segments(x, "x", 2)
-    u_segs = _as_segments(u, "u", 2)
-    if len(x_segs) != len(u_segs):
-        raise EstimationError(f"state-space row: {len(x_segs)} state segments but {len(u_segs)} input segments")
-    state_names = list(state_names)
-    input_names = list(input_names)
-    for i, (xs, us) in enumerate(zip(x_segs, u_segs)):
-        if xs.shape[1] != len(state_names) or us.shape[1] != len(input_names):
-            raise EstimationError(f"state-space row: segment {i} has {xs.shape[1]} states and {us.shape[1]} inputs "
-                                  f"but {len(state_names)} state names and {len(input_names)} input names")
-    if row not in state_names:
-        raise ConfigError(f"state-space row: row {row!r} is not one of the states {state_names}")
-    all_names = state_names + input_names
-    regs = list(regressors) if regressors is not None else all_names
-    unknown = [r for r in regs if r not in all_names]
-    if unknown:
-        raise ConfigError(f"state-space row: regressors {unknown} are not among the states/inputs {all_names}")
-    pre = prefix if prefix is not None else STATE_ROW_PREFIX.get(row)
-    if not pre:
-        raise ConfigError(f"state-space row: no derivative prefix known for the {row!r} equation; pass prefix=")
-    su = list(state_units) if state_units else ["rad"] * len(state_names)
-    iu = list(input_units) if input_units else ["rad"] * len(input_names)
-    all_units = su + iu
-    idx = [all_names.index(r) for r in regs]
-    X_segs = [np.hstack([xs, us])[:, idx] for xs, us in zip(x_segs, u_segs)]
-    z_segs = [xs[:, state_names.index(row)] for xs in x_segs]
-    y_segs = [np.zeros(xs.shape[0]) for xs in x_segs]
-    names = [f"{pre}_{r}" for r in regs]
-    row_unit = su[state_names.index(row)]
-    units = [_param_unit(row_unit, all_units[i]) for i in idx]
+    X_segs, y_segs, z_segs, names, units = state_row_problem(x, u, state_names, input_names, row, regressors,
+                                                             prefix, state_units, input_units)
     res = fit_frequency_domain(X_segs, y_segs, dt, freqs_hz, names, model=model or f"{row}_dot", units=units,
                                confidence=confidence, y_dot_of=z_segs, boundary=boundary, cov_type=cov_type,
                                segment_times=segment_times, method=method, end_correction=end_correction,
