@@ -323,3 +323,35 @@ def test_cli_design_input(tmp_path, capsys):
         main(["design-input", "--axes", "de", "--duration", "20", "--fmax", "2", "--amp", "1/2", "-o",
               str(tmp_path / "y.csv")])
     assert e.value.code == 2 and "--amp has 2 values for 1 axes" in capsys.readouterr().err
+
+
+# --- real flight -----------------------------------------------------------------
+def _fit_shape(t, y, shape, starts, widths):
+    """Least-squares fit of ``level * shape(t, t0, w, 1) + trim`` over a grid of t0, w."""
+    best = None
+    for t0 in starts:
+        for w in widths:
+            X = np.column_stack([shape(t, t0, w, 1.0), np.ones_like(t)])
+            c = np.linalg.lstsq(X, y, rcond=None)[0]
+            rms = float(np.sqrt(np.mean((X @ c - y) ** 2)))
+            if best is None or rms < best[0]:
+                best = (rms, t0, w, c[0])
+    return best
+
+
+def test_generators_describe_the_real_hfb320_elevator_inputs(flight_data_dir):
+    # HFB-320 (Jategaonkar TC4, real flight): an elevator 3-2-1-1 then a long pulse, dt 0.1 s
+    path = flight_data_dir / "jategaonkar" / "hfb320_1_10.asc"
+    if not path.exists():
+        pytest.skip(f"{path} not found")
+    d = np.loadtxt(path)
+    t, de = d[:, 0], d[:, 1]
+    m = t < 20
+    rms, t0, step, level = _fit_shape(t[m], de[m], three_two_one_one, np.arange(3.0, 7.0, 0.05),
+                                      np.arange(0.5, 1.5, 0.02))
+    assert 0.9 < step < 1.2 and 3.5 < t0 < 5.5
+    assert 0.4 * DEG < level < 0.8 * DEG
+    assert rms < 0.2 * level  # the rest is the actuator's finite rate and unequal levels
+    m = (t > 20) & (t < 50)
+    rms, t0, width, level = _fit_shape(t[m], de[m], pulse, np.arange(24.0, 28.0, 0.05), np.arange(14.0, 18.0, 0.1))
+    assert 15.0 < width < 17.0 and rms < 0.1 * level

@@ -211,3 +211,38 @@ def test_non_uniform_flight_and_bad_rng():
         apply_sensors(odd, SensorSpec(), None, 0)
     with pytest.raises(ConfigError, match="rng must be"):
         apply_sensors(f, SensorSpec(), None, "seed")
+
+
+def _cockpit_lever_arm(path):
+    """Least-squares position of ATTAS's cockpit accelerometer from the lever-arm model."""
+    import scipy.io as sio
+
+    from fdtool.sim.sensors import accelerometer_at
+
+    d = sio.loadmat(path)[path.stem]
+    D = math.pi / 180.0
+    om = d[:, 6:9] * D
+    omd = d[:, 16:19] * D
+    zero = np.zeros((d.shape[0], 3))
+    # a_s − a_cg is linear in r: one column per unit position
+    M = np.stack([accelerometer_at(zero, om, omd, e) for e in np.eye(3)], axis=2)
+    n = d.shape[0]
+    y = np.r_[d[:, 4] - d[:, 2], d[:, 5] - d[:, 3]]  # AYCKP − AYCG, AZCKP − AZCG
+    X = np.column_stack([np.r_[M[:, 1, :], M[:, 2, :]], np.r_[np.ones(n), np.zeros(n)], np.r_[np.zeros(n), np.ones(n)]])
+    c = np.linalg.lstsq(X, y, rcond=None)[0]
+    res = y - X @ c
+    y0 = y - X[:, 3:] @ c[3:]  # the difference without the lever-arm terms (biases removed)
+    return c[:3], float(res.std()), float(y0.std())
+
+
+def test_lever_arm_model_explains_real_cockpit_accelerometer(flight_data_dir):
+    # DLR ATTAS (real flights): accelerometers at the CG and in the cockpit.  The model
+    # a_s = a_cg + ω̇×r + ω×(ω×r) must explain their difference with one fixed position.
+    folder = flight_data_dir / "jategaonkar"
+    paths = [folder / "fAttasElv1.mat", folder / "fAttasAilRud1.mat"]
+    if not all(p.exists() for p in paths):
+        pytest.skip("ATTAS files not found")
+    (r1, res1, raw1), (r2, res2, raw2) = (_cockpit_lever_arm(p) for p in paths)
+    assert 5.0 < r1[0] < 10.0  # the cockpit is several metres ahead of the CG
+    assert abs(r1[0] - r2[0]) < 0.5  # the same position from an elevator and an aileron/rudder flight
+    assert res1 < raw1 / 4 and res2 < raw2 / 3
