@@ -1,0 +1,342 @@
+"""Linear state-space model of the aircraft about trim, and its simulation.
+
+States (:data:`~fdtool.sim.models.STATES`) are perturbations from trim:
+α (rad), V (m/s), q (rad/s), θ (rad) — seed 000's longitudinal set — and
+β (rad), p, r (rad/s, body axes), φ, ψ (rad); inputs
+(:data:`~fdtool.sim.models.INPUTS`) δe,L, δe,R, δa, δr (rad) and throttle.  The
+coefficients are :func:`~fdtool.sim.models.dimensional_derivatives` (seed 000,
+Table 4).  A config that gives a dimensional lateral model instead
+(``[sim.lateral_state_space]``, the B-747 of seed 003) uses it as printed; its
+longitudinal states then stay at trim.
+
+The simulation is exact for inputs held over each internal step (zero-order
+hold: x_{k+1} = Φ x_k + Γ u_k with Φ = e^{AΔt}), the same hold the nonlinear
+model uses, so that the two agree for small inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+from scipy.linalg import expm
+
+from ..aircraft import AircraftConfig
+from ..atmosphere import speed_of_sound
+from ..errors import ConfigError
+from .models import (
+    INPUTS,
+    STATES,
+    FlightCondition,
+    aero_derivatives,
+    dimensional_derivatives,
+    flight_condition,
+    has_longitudinal_aero,
+    state_space_lateral_from_config,
+)
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """ẋ = A x + B u about a trim point.
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        9×9 state matrix (states :data:`STATES`).
+    B : numpy.ndarray
+        9×5 input matrix (inputs :data:`INPUTS`).
+    condition : FlightCondition
+        Trim condition (V₀, α₀, θ₀...).
+    trim_controls : mapping
+        Absolute trim controls (rad; throttle).
+    coefficients : mapping
+        The named dimensional coefficients (``Z_alpha``...), SI.
+    states, inputs : tuple of str
+        Names of the rows and columns.
+    longitudinal : bool
+        False when the model has no longitudinal dynamics (lateral-only source).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    condition: FlightCondition
+    trim_controls: Mapping[str, float] = field(default_factory=dict)
+    coefficients: Mapping[str, float] = field(default_factory=dict)
+    states: tuple[str, ...] = STATES
+    inputs: tuple[str, ...] = INPUTS
+    longitudinal: bool = True
+
+    def eigenvalues(self, block: str = "all") -> np.ndarray:
+        """Eigenvalues (1/s) of the whole model, or of its ``"longitudinal"`` / ``"lateral"`` block."""
+        idx = {"all": slice(0, 9), "longitudinal": slice(0, 4), "lateral": slice(4, 8)}[block]
+        return np.linalg.eigvals(self.A[idx, idx])
+
+    def longitudinal_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """A (4×4) and B (4×1, δe on both sides) on states [α, u, q, θ], seed 000's form."""
+        B = self.B[:4, 0:1] + self.B[:4, 1:2]
+        return self.A[:4, :4].copy(), B
+
+
+def from_coefficients(d: Mapping[str, float], condition: FlightCondition) -> tuple[np.ndarray, np.ndarray]:
+    """Assemble A (9×9) and B (9×5) from named dimensional coefficients.
+
+    Parameters
+    ----------
+    d : mapping
+        Output of :func:`~fdtool.sim.models.dimensional_derivatives`.
+    condition : FlightCondition
+        For the kinematic rows φ̇ = p + r tan θ₀ and ψ̇ = r / cos θ₀.
+    """
+    A = np.zeros((9, 9))
+    B = np.zeros((9, 5))
+    for row, letter in ((0, "Z"), (1, "X"), (2, "M")):
+        A[row, 0:4] = [d[f"{letter}_alpha"], d[f"{letter}_u"], d[f"{letter}_q"], d[f"{letter}_theta"]]
+        B[row, [0, 1, 4]] = [d[f"{letter}_de_left"], d[f"{letter}_de_right"], d[f"{letter}_throttle"]]
+    A[3, 2] = 1.0  # θ̇ = q (wings level)
+    A[4, 4:8] = [d["Y_beta"], d["Y_p"], d["Y_r"], d["Y_phi"]]
+    B[4, 2:4] = [d["Y_da"], d["Y_dr"]]
+    for row, letter in ((5, "L"), (6, "N")):
+        A[row, 4:7] = [d[f"{letter}_beta"], d[f"{letter}_p"], d[f"{letter}_r"]]
+        B[row, :4] = [d[f"{letter}_de_left"], d[f"{letter}_de_right"], d[f"{letter}_da"], d[f"{letter}_dr"]]
+    th0 = condition.theta_rad
+    A[7, 5] = 1.0
+    A[7, 6] = math.tan(th0)
+    A[8, 6] = 1.0 / math.cos(th0)
+    return A, B
+
+
+def lateral_coefficients(A: np.ndarray, B: np.ndarray, inputs: tuple[str, ...], V: float) -> dict[str, float]:
+    """Named coefficients (β form) of a dimensional lateral model on [v, p, r, φ].
+
+    β = v/V, so ``Y_beta = A[0,0]``, ``Y_p = A[0,1]/V``..., ``L_beta = A[1,0] V``...
+    """
+    d: dict[str, float] = {
+        "Y_beta": A[0, 0], "Y_p": A[0, 1] / V, "Y_r": A[0, 2] / V, "Y_phi": A[0, 3] / V,
+        "L_beta": A[1, 0] * V, "L_p": A[1, 1], "L_r": A[1, 2],
+        "N_beta": A[2, 0] * V, "N_p": A[2, 1], "N_r": A[2, 2],
+    }
+    for j, name in enumerate(inputs):
+        d[f"Y_{name}"] = B[0, j] / V
+        d[f"L_{name}"] = B[1, j]
+        d[f"N_{name}"] = B[2, j]
+    return {k: float(v) for k, v in d.items()}
+
+
+def build_state_space(
+    ac: AircraftConfig, aero: Mapping[str, float] | None = None, trim_result: object | None = None
+) -> StateSpace:
+    """The linear model of ``ac`` about its trim.
+
+    Parameters
+    ----------
+    ac : AircraftConfig
+        Aircraft with [aero] derivatives, or a ``[sim.lateral_state_space]`` (B-747).
+    aero : mapping, optional
+        Derivatives to use (e.g. post-failure); default the config's.
+    trim_result : TrimResult, optional
+        Trim of the nonlinear model (computed when omitted).
+    """
+    lat = state_space_lateral_from_config(ac)
+    if lat is not None and not has_longitudinal_aero(ac):
+        A4, B4, names = lat
+        cond = flight_condition(ac)
+        V = cond.V_mps
+        A = np.zeros((9, 9))
+        B = np.zeros((9, 5))
+        # v = V β: scale the v row and column to β
+        A[4:8, 4:8] = A4
+        A[4, 5:8] /= V
+        A[5:8, 4] *= V
+        A[3, 2] = 0.0
+        A[8, 6] = 1.0 / math.cos(cond.theta_rad)
+        for j, name in enumerate(names):
+            if name in INPUTS:
+                col = INPUTS.index(name)
+                B[4:8, col] = B4[:, j]
+                B[4, col] /= V
+        coefs = lateral_coefficients(A4, B4, names, V)
+        return StateSpace(A, B, cond, {"da": 0.0, "dr": 0.0}, coefs, longitudinal=False)
+    from .nonlinear import trim as _trim
+
+    tr = trim_result if trim_result is not None else _trim(ac)
+    coefs = dimensional_derivatives(ac, trim=tr.as_trim_point(), aero=aero)
+    A, B = from_coefficients(coefs, tr.condition)
+    return StateSpace(A, B, tr.condition, dict(tr.controls), coefs)
+
+
+def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation: Φ = e^{AΔt}, Γ = ∫₀^Δt e^{As} ds B (``dt`` in s)."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    M[:n, n:] = B
+    E = expm(M * dt)
+    return E[:n, :n], E[:n, n:]
+
+
+def simulate_linear_states(
+    A: np.ndarray | list, B: np.ndarray, du: np.ndarray, dt: float, x0: np.ndarray | None = None,
+    schedule: list[tuple[int, np.ndarray, np.ndarray]] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Propagate ẋ = A x + B u with ZOH inputs.
+
+    Parameters
+    ----------
+    A, B : numpy.ndarray
+        Continuous model.
+    du : numpy.ndarray
+        Inputs (n_steps × m), held over each step of ``dt`` s.
+    dt : float
+        Step, s.
+    x0 : numpy.ndarray, optional
+        Initial perturbation (default 0: trim).
+    schedule : list of (step index, A, B), optional
+        Model changes (failures) from a step index on.
+
+    Returns
+    -------
+    x, xdot : numpy.ndarray
+        States and state derivatives (n_steps × n) at each step.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    N = du.shape[0]
+    x = np.zeros((N, n))
+    xd = np.zeros((N, n))
+    cur = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
+    changes = sorted(schedule or [], key=lambda s: s[0])
+    Ac, Bc = A, B
+    Phi, Gam = discretize(Ac, Bc, dt)
+    ci = 0
+    for k in range(N):
+        while ci < len(changes) and changes[ci][0] <= k:
+            Ac, Bc = changes[ci][1], changes[ci][2]
+            Phi, Gam = discretize(Ac, Bc, dt)
+            ci += 1
+        x[k] = cur
+        xd[k] = Ac @ cur + Bc @ du[k]
+        cur = Phi @ cur + Gam @ du[k]
+    return x, xd
+
+
+def simulate_linear(
+    ac: AircraftConfig,
+    t_out: np.ndarray,
+    controls: Mapping[str, np.ndarray],
+    t_ctrl: np.ndarray,
+    ss: StateSpace | None = None,
+    aero_schedule: object | None = None,
+    trim_result: object | None = None,
+) -> dict[str, np.ndarray]:
+    """Simulate the linear model and return the canonical channels on ``t_out``.
+
+    Parameters
+    ----------
+    ac : AircraftConfig
+        Aircraft.
+    t_out : numpy.ndarray
+        Output times, s (a subset of ``t_ctrl``, uniform).
+    controls : mapping
+        Absolute controls on ``t_ctrl`` (``de_left de_right da dr`` rad, ``throttle``).
+    t_ctrl : numpy.ndarray
+        Internal grid, s.
+    ss : StateSpace, optional
+        Model (default :func:`build_state_space`).
+    aero_schedule : AeroSchedule, optional
+        Derivative changes in time (failures): the model is rebuilt for each set.
+    trim_result : TrimResult, optional
+        Trim (for the output equations and rebuilt models).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The same channels as :func:`fdtool.sim.nonlinear.simulate_nonlinear`
+        (without ``thrust`` for a lateral-only model).  Output equations
+        (specific force, air-relative velocity, NED velocity) are evaluated
+        exactly on the linear states.
+    """
+    from .nonlinear import _aero_body, _dcm_body_to_ned, _density, airframe, thrust
+    from .nonlinear import trim as _trim
+
+    lon = has_longitudinal_aero(ac)
+    tr = trim_result if trim_result is not None else (_trim(ac) if lon else None)
+    ss = ss or build_state_space(ac, trim_result=tr)
+    dt = float(t_ctrl[1] - t_ctrl[0])
+    step = int(round((t_out[1] - t_out[0]) / dt)) if t_out.size > 1 else 1
+    trim_u = {k: float(ss.trim_controls.get(k, 0.0)) for k in INPUTS}
+    du = np.column_stack([np.asarray(controls[k], dtype=float) - trim_u[k] if k in controls else np.zeros(t_ctrl.size)
+                          for k in INPUTS])
+    sched = []
+    if aero_schedule is not None and lon:
+        for t0, aset in zip(aero_schedule.times[1:], aero_schedule.sets[1:]):
+            k0 = int(np.searchsorted(t_ctrl, t0 - 1e-12))
+            s2 = build_state_space(ac, aero=aset, trim_result=tr)
+            sched.append((k0, s2.A, s2.B))
+    x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched)
+    idx = np.arange(0, t_ctrl.size, step)[: t_out.size]
+    if idx.size < t_out.size:
+        raise ConfigError("internal grid shorter than the output grid")
+    x, xd, du_o = x[idx], xd[idx], du[idx]
+    c = ss.condition
+    out: dict[str, np.ndarray] = {}
+    alpha = c.alpha_rad + x[:, 0]
+    V = c.V_mps + x[:, 1]
+    beta = x[:, 4]
+    out["p"], out["q"], out["r"] = x[:, 5], x[:, 2], x[:, 6]
+    out["pdot"], out["qdot"], out["rdot"] = xd[:, 5], xd[:, 2], xd[:, 6]
+    out["phi"], out["theta"], out["psi"] = x[:, 7], c.theta_rad + x[:, 3], x[:, 8]
+    out["V"], out["alpha"], out["beta"] = V, alpha, beta
+    u = V * np.cos(alpha) * np.cos(beta)
+    v = V * np.sin(beta)
+    w = V * np.sin(alpha) * np.cos(beta)
+    out["u"], out["v"], out["w"] = u, v, w
+    ned = np.empty((t_out.size, 3))
+    for j in range(t_out.size):
+        ned[j] = _dcm_body_to_ned(out["phi"][j], out["theta"][j], out["psi"][j]) @ np.array([u[j], v[j], w[j]])
+    out["vn"], out["ve"], out["vd"] = ned[:, 0], ned[:, 1], ned[:, 2]
+    h_dt = float(t_out[1] - t_out[0]) if t_out.size > 1 else 0.0
+    pos = np.vstack([np.zeros(3), np.cumsum(0.5 * (ned[1:] + ned[:-1]) * h_dt, axis=0)])
+    out["pos_n"], out["pos_e"], out["pos_d"] = pos[:, 0], pos[:, 1], pos[:, 2]
+    h = c.altitude_m - pos[:, 2]
+    out["h"] = h
+    g = c.g
+    if lon:
+        af = airframe(ac)
+        a_nom = aero_derivatives(ac)
+        rho = np.array([_density(af, float(hh)) for hh in h])
+        ax = np.empty(t_out.size)
+        ay = np.empty(t_out.size)
+        az = np.empty(t_out.size)
+        T = np.empty(t_out.size)
+        for j in range(t_out.size):
+            ctrl = {k: trim_u[k] + du_o[j, i] for i, k in enumerate(INPUTS)}
+            a = aero_schedule.at(float(t_out[j])) if aero_schedule is not None else a_nom
+            T[j] = thrust(af, tr.thrust_N, tr.throttle, ctrl["throttle"], float(V[j]))
+            # the linear model holds ρ at its trim value: so do its output equations
+            X, Y, Z, _, _, _ = _aero_body(af, a, float(V[j]), float(alpha[j]), float(beta[j]), float(x[j, 5]),
+                                          float(x[j, 2]), float(x[j, 6]), float(xd[j, 0]), ctrl, af.rho0, T[j])
+            ax[j], ay[j], az[j] = X / af.m, Y / af.m, Z / af.m
+        out["ax"], out["ay"], out["az"] = ax, ay, az
+        out["thrust"] = T
+        out["rho"] = rho
+    else:
+        # Lateral-only source: longitudinal specific force stays at its trim value;
+        # ay is the aerodynamic side force per unit mass, Y_v v + Y_δ δ (the printed
+        # A's v̇ row is that plus the kinematic W₀ p − U₀ r + g cos θ₀ φ; CY_p = CY_r = 0).
+        lat = state_space_lateral_from_config(ac)
+        assert lat is not None
+        A4, B4, names = lat
+        ay = A4[0, 0] * c.V_mps * beta
+        for j, name in enumerate(names):
+            if name in INPUTS:
+                ay = ay + B4[0, j] * du_o[:, INPUTS.index(name)]
+        out["ax"] = np.full(t_out.size, g * math.sin(c.theta_rad))
+        out["ay"] = ay
+        out["az"] = np.full(t_out.size, -g * math.cos(c.theta_rad))
+        out["rho"] = np.full(t_out.size, c.rho_kgm3)
+    out["qbar"] = 0.5 * out["rho"] * V**2
+    out["mach"] = V / speed_of_sound(h)
+    return out

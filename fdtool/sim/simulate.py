@@ -1,0 +1,428 @@
+"""``simulate_flight``: a whole simulated flight with its truth file.
+
+Chain: trim → control histories (trim + excitation inputs, limits, failures) →
+turbulence → linear or nonlinear dynamics → the true flight (canonical channels,
+SI, as a perfect logger would write them after mapping) → sensors (lever arms,
+delays, scale factors, biases, noise, quantisation) → the measured flight, and
+the truth dict that ``fdtool simulate`` writes to ``FILE.truth.json``.
+
+Randomness: one ``numpy.random.SeedSequence(seed)`` is split into independent
+streams for turbulence and sensors, so the same seed gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..aircraft import AircraftConfig, load_aircraft
+from ..channels import CANONICAL
+from ..errors import ConfigError
+from ..flight import Channel, FlightData, ProcessingStep
+from ..version import __version__
+from .failures import SurfaceFailure, apply_to_controls, failed_derivatives, parse_failure_spec, split_required
+from .models import (
+    INPUTS,
+    aero_derivatives,
+    dimensional_derivatives,
+    flight_condition,
+    has_longitudinal_aero,
+    lateral_nondimensional_from_state_space,
+    sim_table,
+    state_space_lateral_from_config,
+)
+
+#: lowest internal integration rate, Hz
+MIN_INTERNAL_RATE_HZ = 100.0
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """A simulated flight.
+
+    Attributes
+    ----------
+    flight : FlightData
+        Measured flight: canonical channel names, SI units, uniform time base.
+    truth : dict
+        The truth file content (JSON-ready).
+    true_flight : FlightData
+        The flight before the sensor models (exact states).
+    """
+
+    flight: FlightData
+    truth: dict[str, Any]
+    true_flight: FlightData
+
+
+def _events(inputs: Any) -> tuple[list[Any], Mapping[str, np.ndarray] | None]:
+    """Input events from a spec string, a path or a list; or raw arrays."""
+    from . import inputs as _inputs
+
+    if inputs is None:
+        return [], None
+    if isinstance(inputs, (str, Path)):
+        return _inputs.parse_input_spec(str(inputs)), None
+    if isinstance(inputs, Mapping):
+        return [], inputs
+    evs = list(inputs)
+    for e in evs:
+        if not isinstance(e, _inputs.InputEvent):
+            raise ConfigError(f"inputs: expected InputEvent items, got {type(e).__name__}")
+    return evs, None
+
+
+def _noise_spec(noise: Any) -> Any:
+    from .sensors import SensorSpec
+
+    if noise is None:
+        return SensorSpec(noise_level=0.0)
+    if isinstance(noise, SensorSpec):
+        return noise
+    if isinstance(noise, (int, float)) and not isinstance(noise, bool):
+        if not (math.isfinite(noise) and 0.0 <= noise <= 1.0):
+            raise ConfigError(f"noise level must be within 0..1 (a fraction: 0.05 = 5 %), got {noise}")
+        return SensorSpec(noise_level=float(noise))
+    raise ConfigError(f"noise must be a level (0..1) or a SensorSpec, got {type(noise).__name__}")
+
+
+def _json_float(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def simulate_flight(
+    aircraft: AircraftConfig | str | Path,
+    inputs: Any,
+    duration_s: float,
+    dt: float = 0.02,
+    fidelity: str = "nonlinear",
+    noise: Any = None,
+    seed: int = 0,
+    failures: Sequence[SurfaceFailure] | str = (),
+    turbulence: str | float | None = None,
+    flight_id: str | None = None,
+) -> SimResult:
+    """Simulate a flight of ``aircraft`` and return it with its truth.
+
+    Parameters
+    ----------
+    aircraft : AircraftConfig or path
+        Aircraft config (``configs/f4.toml``...; a bare name such as ``"f4"`` is looked up there).
+    inputs : str, sequence of InputEvent, or mapping
+        Excitation: an input spec string or CSV/TOML path
+        (:func:`fdtool.sim.inputs.parse_input_spec`), events, or perturbation
+        arrays (rad; throttle fraction) keyed by control channel on the output
+        time base, added to the trim.
+    duration_s : float
+        Length of the flight, s.
+    dt : float
+        Simulation output (logger) interval, s; the dynamics run at a multiple
+        of ≥ 100 Hz.  ``noise.rate_hz`` resamples the log when set.
+    fidelity : {"nonlinear", "linear"}
+        6-DOF rigid-body model, or the linear state-space model about trim.
+    noise : float or SensorSpec, optional
+        Noise level (fraction: 0.05 = 5 %, seed 000 convention) or a full sensor spec.
+    seed : int
+        Seed of every random draw (turbulence, sensors).
+    failures : sequence of SurfaceFailure or str
+        Control failures (or a spec string, see :mod:`fdtool.sim.failures`).
+    turbulence : str or float, optional
+        Dryden turbulence: ``"light"``, ``"moderate"``, ``"severe"`` or σ_w (m/s).
+    flight_id : str, optional
+        ``meta["flight_id"]`` of the flight.
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    ConfigError
+        For a bad aircraft, input, failure, noise or fidelity setting (one line naming it).
+    """
+    from . import inputs as _inputs
+    from .sensors import apply_sensors
+
+    ac = load_aircraft(aircraft)
+    where = ac.path or ac.name
+    if fidelity not in ("nonlinear", "linear"):
+        raise ConfigError(f"fidelity must be 'nonlinear' or 'linear', got {fidelity!r}")
+    try:
+        duration = float(duration_s)
+        dt_out = float(dt)
+    except (TypeError, ValueError):
+        raise ConfigError(f"duration ({duration_s!r}) and dt ({dt!r}) must be numbers") from None
+    if not (math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"duration must be a positive number of seconds, got {duration_s!r}")
+    if not (math.isfinite(dt_out) and 0 < dt_out <= duration / 2):
+        raise ConfigError(f"dt must be positive and at most half the duration, got {dt!r} s")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    if isinstance(failures, str):
+        fails = parse_failure_spec(failures) if failures.strip() else []
+    else:
+        fails = list(failures)
+    lon = has_longitudinal_aero(ac)
+    lat_ss = state_space_lateral_from_config(ac)
+    if not lon and lat_ss is None:
+        raise ConfigError(f"{where}: no aerodynamic model ([aero] CL_alpha/Cm_alpha or [sim.lateral_state_space])")
+    if not lon and fidelity == "nonlinear":
+        raise ConfigError(f"{where}: only a lateral state-space model is given (no longitudinal aerodynamics); "
+                          "use fidelity 'linear'")
+    if fidelity == "linear" and turbulence is not None:
+        raise ConfigError("turbulence needs fidelity 'nonlinear' (the linear model has no gust inputs)")
+    if not lon and fails:
+        raise ConfigError(f"{where}: failures need the full aerodynamic model (this config is lateral-only)")
+    spec = _noise_spec(noise)
+    events, raw = _events(inputs)
+
+    n_out = int(round(duration / dt_out)) + 1
+    t_out = np.arange(n_out) * dt_out
+    k = max(1, math.ceil(dt_out * MIN_INTERNAL_RATE_HZ - 1e-9))
+    dt_int = dt_out / k
+    t_int = np.arange((n_out - 1) * k + 1) * dt_int
+
+    # -- trim and controls -------------------------------------------------
+    from .nonlinear import AeroSchedule, airframe, simulate_nonlinear, trim
+
+    tr = trim(ac) if lon else None
+    cond = tr.condition if tr is not None else flight_condition(ac)
+    trim_u = dict(tr.controls) if tr is not None else {k_: 0.0 for k_ in INPUTS}
+    if events:
+        pert = _inputs.build_inputs(events, t_int)
+    elif raw is not None:
+        pert = {}
+        for ch, arr in raw.items():
+            a = np.asarray(arr, dtype=float)
+            if a.shape != t_out.shape:
+                raise ConfigError(f"inputs[{ch!r}]: expected {n_out} samples on the output time base, got {a.shape}")
+            pert[ch] = np.interp(t_int, t_out, a)  # held per internal step below
+    else:
+        pert = {}
+    allowed = set(INPUTS) | {"de"}
+    for ch in pert:
+        if ch not in allowed:
+            raise ConfigError(f"inputs: this simulator drives {', '.join(sorted(allowed))}, not {ch!r}")
+        if not lon and ch not in ("da", "dr"):
+            raise ConfigError(f"{where}: the lateral-only model has inputs da and dr, not {ch!r}")
+    zeros = np.zeros(t_int.size)
+    de_common = pert.get("de", zeros)
+    commanded = {
+        "de_left": trim_u.get("de_left", 0.0) + de_common + pert.get("de_left", zeros),
+        "de_right": trim_u.get("de_right", 0.0) + de_common + pert.get("de_right", zeros),
+        "da": trim_u.get("da", 0.0) + pert.get("da", zeros),
+        "dr": trim_u.get("dr", 0.0) + pert.get("dr", zeros),
+        "throttle": trim_u.get("throttle", 0.0) + pert.get("throttle", zeros),
+    }
+    if lon:
+        af = airframe(ac)
+        for ch in INPUTS:
+            lim = af.limits.get("de" if ch.startswith("de") else ch)
+            if lim:
+                commanded[ch] = np.clip(commanded[ch], lim[0], lim[1])
+    actual = apply_to_controls(commanded, t_int, fails)
+
+    # -- aerodynamics in force over time (failures) ---------------------------
+    nominal = aero_derivatives(ac)
+    schedule = None
+    failure_truth = []
+    tail = sim_table(ac).get("tail_model")
+    if fails:
+        times, sets = [-math.inf], [nominal]
+        for tf in sorted({f.t_s for f in fails}):
+            active = [f for f in fails if f.t_s <= tf]
+            sets.append(failed_derivatives(nominal, active, tail, {"alpha": tr.alpha_rad}))
+            times.append(tf)
+        schedule = AeroSchedule(tuple(times), tuple(sets))
+        for f in fails:
+            post = schedule.at(f.t_s)
+            entry = f.to_dict()
+            if f.kind == "stuck":
+                k0 = int(np.searchsorted(t_int, f.t_s - 1e-12))
+                entry["stuck_position_rad"] = {s: float(actual[s][min(k0, t_int.size - 1)]) for s in f.sides}
+            entry["derivatives_post"] = {kk: float(v) for kk, v in post.items()}
+            entry["dimensional_post"] = dimensional_derivatives(ac, trim=tr.as_trim_point(), aero=post)
+            failure_truth.append(entry)
+
+    # -- turbulence -----------------------------------------------------------
+    ss_seed = np.random.SeedSequence(int(seed))
+    rng_turb, rng_sens = (np.random.default_rng(s) for s in ss_seed.spawn(2))
+    wind = None
+    if turbulence is not None:
+        from .turbulence import dryden
+
+        wind = dryden(t_int, cond.V_mps, cond.altitude_m, turbulence, ac.span_m, rng_turb)
+
+    # -- dynamics -------------------------------------------------------------
+    if fidelity == "nonlinear":
+        out = simulate_nonlinear(ac, t_out, actual, t_int, trim_result=tr, aero=schedule or nominal, wind_b=wind)
+    else:
+        from .linear import simulate_linear
+
+        out = simulate_linear(ac, t_out, actual, t_int, aero_schedule=schedule, trim_result=tr)
+    idx = np.arange(0, t_int.size, k)[:n_out]
+    split = split_required(fails) or any(c in pert for c in ("de_left", "de_right"))
+    if lon:
+        out["de_left"] = actual["de_left"][idx]
+        out["de_right"] = actual["de_right"][idx]
+        out["de"] = 0.5 * (out["de_left"] + out["de_right"])
+        out["throttle"] = actual["throttle"][idx]
+        if not split:
+            del out["de_left"], out["de_right"]
+    out["da"] = actual["da"][idx]
+    out["dr"] = actual["dr"][idx]
+
+    order = [n for n in CANONICAL if n in out]
+    chans = [Channel(n, t_out, out[n], CANONICAL[n][0]) for n in order]
+    fid = flight_id or f"sim_{ac.name}_{seed}"
+    meta = {"format": "simulation", "flight_id": fid,
+            "simulation": {"aircraft": ac.name, "fidelity": fidelity, "seed": int(seed)}}
+    step = ProcessingStep("simulate", {"aircraft": ac.name, "fidelity": fidelity, "seed": int(seed),
+                                       "duration_s": duration, "dt_s": dt_out, "turbulence": turbulence,
+                                       "failures": [f.to_dict() for f in fails]})
+    true_flight = FlightData(chans, meta, (step,))
+    measured, instrument_errors = apply_sensors(true_flight, spec, ac, rng_sens)
+
+    # -- truth ----------------------------------------------------------------
+    if lon:
+        derivs = {kk: float(v) for kk, v in nominal.items()}
+        dim = dimensional_derivatives(ac, trim=tr.as_trim_point())
+    else:
+        A4, B4, names = lat_ss
+        derivs = lateral_nondimensional_from_state_space(A4, B4, ac, names)
+        from .linear import lateral_coefficients
+
+        dim = lateral_coefficients(A4, B4, names, cond.V_mps)
+    truth: dict[str, Any] = {
+        "fdtool_version": __version__,
+        "seed": int(seed),
+        "aircraft": {"name": ac.name, "source": ac.source, "config": Path(ac.path).name if ac.path else ""},
+        "fidelity": fidelity,
+        "duration_s": duration,
+        "rate_hz": 1.0 / dt_out,
+        "internal_rate_hz": 1.0 / dt_int,
+        "flight_condition": {**cond.to_dict(), **({"trim": tr.to_dict()} if tr is not None else {})},
+        "derivatives": derivs,
+        "dimensional": dim,
+        "dimensional_states": {"longitudinal": ["alpha", "V", "q", "theta"], "lateral": ["beta", "p", "r", "phi"],
+                               "units": "SI: rad, m/s, rad/s; rates p q r body axes"},
+        "instrument_errors": instrument_errors,
+        "maneuvers": _inputs.events_to_maneuvers(events) if events else [],
+        "failures": failure_truth,
+        "noise": spec.to_dict(),
+        "turbulence": None if turbulence is None else {"model": "Dryden", "intensity": turbulence},
+        "channels": [c.name for c in measured],
+    }
+    if lon and "CL_trim" in ac.flight_condition and "CD_trim" in ac.flight_condition:
+        truth["dimensional_seed000"] = dimensional_derivatives(ac, convention="seed000")
+        if fails:
+            for entry, f in zip(failure_truth, fails):
+                entry["dimensional_post_seed000"] = dimensional_derivatives(
+                    ac, aero=entry["derivatives_post"], convention="seed000")
+    return SimResult(measured, _clean(truth), true_flight)
+
+
+def _clean(x: Any) -> Any:
+    """JSON-ready copy: numpy scalars to Python, non-finite floats to None, tuples to lists."""
+    if isinstance(x, Mapping):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [_clean(v) for v in x.tolist()]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return _json_float(float(x))
+    return x
+
+
+def write_simulation(result: SimResult, path: str | Path, format: str | None = None,  # noqa: A002
+                     overwrite: bool = False) -> tuple[Path, Path]:
+    """Write the measured flight (``fdtool.io.write``) and ``FILE.truth.json`` beside it, atomically.
+
+    Parameters
+    ----------
+    result : SimResult
+    path : str or Path
+        Log file; the truth goes to ``<path>.truth.json``.
+    format : {"csv", "parquet", "mcap"}, optional
+        By default from the suffix.
+    overwrite : bool
+        Replace existing files; otherwise an existing log or truth file is an error.
+
+    Returns
+    -------
+    (Path, Path)
+        The log and the truth file.
+    """
+    import json
+
+    from ..io import write
+    from ..io.atomic import atomic_write_text
+
+    p = Path(path)
+    truth_path = p.with_name(p.name + ".truth.json")
+    if not overwrite:
+        for q in (p, truth_path):
+            if q.exists():
+                raise ConfigError(f"{q} exists; use --overwrite to replace it")
+    log = write(result.flight, p, format=format, overwrite=overwrite)
+    text = json.dumps(result.truth, indent=2, sort_keys=False, allow_nan=False) + "\n"
+    atomic_write_text(truth_path, text)
+    return Path(log), truth_path
+
+
+def simulate_to_file(
+    path: str | Path,
+    aircraft: AircraftConfig | str | Path,
+    inputs: Any,
+    duration_s: float,
+    format: str | None = None,  # noqa: A002
+    overwrite: bool = False,
+    **options: Any,
+) -> tuple[SimResult, Path, Path]:
+    """Simulate a flight and write it with its truth file (what ``fdtool simulate`` does).
+
+    Existing outputs are checked before the simulation runs, so nothing is
+    computed in vain and nothing is overwritten without ``overwrite=True``.
+
+    Parameters
+    ----------
+    path : str or Path
+        Log file (``.mcap``, ``.csv``, ``.parquet``); truth at ``<path>.truth.json``.
+    aircraft, inputs, duration_s, **options
+        As for :func:`simulate_flight` (``dt``, ``fidelity``, ``noise``, ``seed``,
+        ``failures``, ``turbulence``, ``flight_id``).
+    format : str, optional
+        Output format (default from the suffix).
+    overwrite : bool
+        Replace existing outputs.
+
+    Returns
+    -------
+    (SimResult, Path, Path)
+        The simulation, the log path and the truth path.
+    """
+    p = Path(path)
+    if format is not None and format not in ("csv", "parquet", "mcap"):
+        raise ConfigError(f"--format must be csv, parquet or mcap, got {format!r}")
+    if format is None and p.suffix.lower() not in (".csv", ".parquet", ".pq", ".mcap"):
+        raise ConfigError(f"{p}: cannot tell the format from the suffix {p.suffix!r}; give --format")
+    truth_path = p.with_name(p.name + ".truth.json")
+    if not overwrite:
+        for q in (p, truth_path):
+            if q.exists():
+                raise ConfigError(f"{q} exists; use --overwrite to replace it")
+    if p.is_dir():
+        raise ConfigError(f"{p} is a directory, not a file")
+    options.setdefault("flight_id", p.name.split(".")[0])
+    result = simulate_flight(aircraft, inputs, duration_s, **options)
+    log, truth = write_simulation(result, p, format=format, overwrite=overwrite)
+    return result, log, truth

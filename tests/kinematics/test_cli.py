@@ -1,0 +1,105 @@
+"""``fdtool compat`` end to end on a CSV log, and its bad-input behaviour."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fdtool.cli.main import main
+
+from ._truth import DEG, make_flight
+
+AIRCRAFT = """
+[aircraft]
+name = "testbed"
+[geometry]
+wing_area_m2 = 20.0
+span_m = 10.0
+chord_m = 2.0
+[mass]
+mass_kg = 3000.0
+Ixx_kgm2 = 5000.0
+Iyy_kgm2 = 8000.0
+Izz_kgm2 = 12000.0
+[sensors.alpha_vane]
+position_m = [5.0, 0.4, 0.3]
+[sensors.beta_vane]
+position_m = [5.0, 0.0, -0.4]
+"""
+
+
+def _log(tmp: Path) -> tuple[Path, Path]:
+    fl, _ = make_flight(21, duration_s=12.0, vane_alpha=(5.0, 0.4, 0.3), vane_beta=(5.0, 0.0, -0.4))
+    deg = {"p", "q", "r", "phi", "theta", "psi", "alpha", "beta"}
+    cols = ["time [s]"] + [f"{c} [{'deg/s' if c in 'pqr' else 'deg'}]" if c in deg else f"{c} [{fl[c].unit}]"
+                           for c in fl.names]
+    data = np.column_stack([fl.time] + [fl.values(c) / (DEG if c in deg else 1.0) for c in fl.names])
+    log = tmp / "flight.csv"
+    with open(log, "w") as f:
+        f.write(",".join(cols) + "\n")
+        np.savetxt(f, data, delimiter=",", fmt="%.10g")
+    cfg = tmp / "testbed.toml"
+    cfg.write_text(AIRCRAFT)
+    return log, cfg
+
+
+def _run(args: list[str]) -> int:
+    """Exit status of the console entry point (which returns normally on success)."""
+    try:
+        main(args)
+    except SystemExit as e:
+        return int(e.code or 0)
+    return 0
+
+
+def test_compat_command_writes_outputs(tmp_path, capsys):
+    log, cfg = _log(tmp_path)
+    out = tmp_path / "out"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--segment", "0:12"]) == 0
+    text = capsys.readouterr().out
+    assert "q_bias" in text and "alpha_scale" in text
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["compat.json", "compat.csv", "compat_outputs.png", "compat_residuals.png"])
+    d = json.loads((out / "compat.json").read_text())
+    rows = {r["parameter"]: r for r in d["parameters"]}
+    q = rows["q_bias"]
+    assert abs(q["value"] - 0.5 * DEG) < 3 * q["stderr"]
+    a = rows["alpha_scale"]
+    assert abs(a["value"] - 1.08) < 3 * a["stderr"]
+    assert d["provenance"]["input_sha256"]
+    assert d["info"]["lever_arms_m"]["alpha_vane"] == [5.0, 0.4, 0.3]
+    header = (out / "compat.csv").read_text().splitlines()[0]
+    assert header.startswith("parameter,value,stderr,ci_low,ci_high,significant,determined")
+    # an existing output is never overwritten silently
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--overwrite", "--no-figures",
+                 "--rate", "25"]) == 0
+    assert not (out / "compat_outputs.png").exists()
+
+
+def test_compat_command_bad_input(tmp_path, capsys):
+    log, cfg = _log(tmp_path)
+    assert _run(["compat", str(tmp_path / "nope.csv"), "--aircraft", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "nope.csv" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"),
+                 "--set", "compat.estimate=[\"zeta_bias\"]"]) == 2
+    assert "zeta_bias" in capsys.readouterr().err
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--segment", "5:2"]) == 2
+    assert "--segment" in capsys.readouterr().err
+    # a log without rates: the error names the missing channels
+    lines = log.read_text().splitlines()
+    keep = [i for i, c in enumerate(lines[0].split(",")) if not c.startswith(("p ", "q ", "r "))]
+    bad = tmp_path / "norates.csv"
+    bad.write_text("\n".join(",".join(l.split(",")[i] for i in keep) for l in lines) + "\n")
+    assert _run(["compat", str(bad), "--aircraft", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "'q'" in err or " q" in err
+    assert not (tmp_path / "o").exists()
