@@ -26,6 +26,8 @@ COMMANDS: dict[str, str] = {
     "regress": "fdtool.cli.regress:regress_cmd",
     "batch": "fdtool.cli.batch:batch_cmd",
     "info": "fdtool.cli.info:info",
+    "compat": "fdtool.cli.compat:compat_cmd",
+    "simulate": "fdtool.cli.simulate:simulate_cmd",
 }
 
 
