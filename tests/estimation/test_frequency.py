@@ -241,3 +241,21 @@ def test_bad_input() -> None:
         fit_state_space_row(X, X[:, :1], 0.02, f, ["alpha", "q"], ["de"], "q", regressors=["beta"])
     with pytest.raises(ConfigError, match="freq_"):
         frequency_grid(0.0, 2.0, 0.02)
+
+
+def test_plot_fd_fit(tmp_path) -> None:
+    from fdtool.plotting.frequency import plot_fd_fit
+
+    _, x, d = simulate_f4(0, 0.05)
+    rq = fit_f4(x, d)[1]
+    fig = plot_fd_fit(rq)
+    am, ap = fig.axes[:2]
+    line = am.get_lines()[0]
+    np.testing.assert_allclose(line.get_ydata(), np.abs(rq.measured))
+    np.testing.assert_allclose(am.get_lines()[1].get_ydata(), np.abs(rq.modelled))
+    fig.savefig(tmp_path / "fd_fit.png")
+    assert (tmp_path / "fd_fit.png").stat().st_size > 1000
+    from fdtool.estimation.results import DerivativeTable, EstimationResult
+    empty = EstimationResult("Cm", "ee", DerivativeTable((), [], [], [], np.zeros((0, 0)), 0))
+    with pytest.raises(ValueError, match="no frequency-domain fit"):
+        plot_fd_fit(empty)

@@ -81,3 +81,18 @@ def test_bad_input() -> None:
         recursive_fd(np.where(X > 2.5, np.inf, X), y, 0.02, f, ["a", "b"])
     with pytest.raises(EstimationError, match="could not be solved"):
         recursive_fd(np.column_stack([X[:, 0], np.zeros(200)]), y, 0.02, f, ["a", "b"])
+
+
+def test_plot_estimate_history(tmp_path) -> None:
+    from fdtool.plotting.frequency import plot_estimate_history
+
+    _, x, d = simulate_f4(1, 0.05)
+    h = recursive_state_space_row(x, d[:, None], DT, F_BAND, STATES, ["de"], "q",
+                                  regressors=["alpha", "u", "q", "de"], state_units=SU, update_every=100)
+    fig = plot_estimate_history(h, truth=F4_TRUTH)
+    assert len(fig.axes) == 4
+    np.testing.assert_allclose(fig.axes[0].get_lines()[0].get_ydata(), h.values[:, 0])
+    lo, hi = fig.axes[0].get_ylim()
+    assert lo < F4_TRUTH["M_alpha"] < hi
+    fig.savefig(tmp_path / "history.png")
+    assert (tmp_path / "history.png").stat().st_size > 1000

@@ -1,0 +1,120 @@
+"""Figures of the frequency-domain method: measured vs modelled transforms, estimate histories."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+__all__ = ["plot_fd_fit", "plot_estimate_history"]
+
+
+def _two_axes(ax: Any, title: str) -> tuple[Figure, list[Any]]:
+    if ax is None:
+        fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8.0, 5.5))
+        fig.suptitle(title)
+        return fig, list(axs)
+    axs = list(ax) if isinstance(ax, (list, tuple, np.ndarray)) else [ax]
+    if len(axs) < 2:
+        raise ValueError("plot_fd_fit needs two axes (magnitude, phase)")
+    return axs[0].figure, axs[:2]
+
+
+def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None) -> Figure:
+    """Magnitude and phase of the measured and modelled output transforms.
+
+    Parameters
+    ----------
+    result : EstimationResult
+        A frequency-domain result (``method="fd"``): ``frequency_hz``,
+        ``measured``, ``modelled`` complex, one block per segment
+        (``extra["segment_index"]``).
+    ax : pair of matplotlib Axes, optional
+        Magnitude and phase axes; a new figure when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if result.frequency_hz is None or result.measured is None or result.modelled is None:
+        raise ValueError(f"plot_fd_fit: result {result.model!r} ({result.method}) has no frequency-domain fit")
+    f = np.asarray(result.frequency_hz)
+    meas = np.asarray(result.measured)
+    mod = np.asarray(result.modelled)
+    seg = np.asarray(result.extra.get("segment_index", np.zeros(f.size, dtype=int)))
+    r2 = result.fit.get("r2", float("nan"))
+    fig, (am, ap) = _two_axes(ax, f"{result.model}: frequency-domain fit (R² = {r2:.3f})")
+    for k in np.unique(seg):
+        m = seg == k
+        lab = f" seg {k}" if np.unique(seg).size > 1 else ""
+        am.semilogy(f[m], np.abs(meas[m]), "o", ms=3, mfc="none", color=f"C{k % 10}", label=f"measured{lab}")
+        am.semilogy(f[m], np.abs(mod[m]), "-", lw=1.2, color=f"C{k % 10}", label=f"model{lab}")
+        ap.plot(f[m], np.degrees(np.unwrap(np.angle(meas[m]))), "o", ms=3, mfc="none", color=f"C{k % 10}")
+        ap.plot(f[m], np.degrees(np.unwrap(np.angle(mod[m]))), "-", lw=1.2, color=f"C{k % 10}")
+    am.set_ylabel("|Y(f)|")
+    ap.set_ylabel("phase [deg]")
+    ap.set_xlabel("frequency [Hz]")
+    for a in (am, ap):
+        a.grid(True, alpha=0.3, which="both")
+    am.legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def plot_estimate_history(history: Any, truth: Mapping[str, float] | None = None,
+                          ax: Sequence[Any] | None = None, nsigma: float = 1.0) -> Figure:
+    """Estimates over time with ±σ bands (recursive Fourier transform).
+
+    Parameters
+    ----------
+    history : EstimateHistory
+        From :func:`fdtool.estimation.recursive.recursive_fd`.
+    truth : mapping, optional
+        Known values (simulation), drawn as dashed lines.
+    ax : sequence of matplotlib Axes, optional
+        One axes per parameter; a new figure when omitted.
+    nsigma : float
+        Half-width of the band in standard errors.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    names = list(history.names)
+    n = len(names)
+    if ax is None:
+        fig, axs_ = plt.subplots(n, 1, sharex=True, figsize=(8.0, 1.7 * n + 0.8), squeeze=False)
+        fig.suptitle(f"{history.model}: frequency-domain estimates (±{nsigma:g}σ, {history.cov_type})")
+        axs = list(axs_[:, 0])
+    else:
+        axs = list(ax) if isinstance(ax, (list, tuple, np.ndarray)) else [ax]
+        if len(axs) < n:
+            raise ValueError(f"plot_estimate_history needs {n} axes, got {len(axs)}")
+        fig = axs[0].figure
+    t = np.asarray(history.times)
+    for i, (a, name) in enumerate(zip(axs, names)):
+        v = history.values[:, i]
+        s = history.stderr[:, i]
+        a.plot(t, v, "-", lw=1.2, color="C0", label="estimate")
+        a.fill_between(t, v - nsigma * s, v + nsigma * s, color="C0", alpha=0.25, lw=0, label=f"±{nsigma:g}σ")
+        if truth is not None and name in truth:
+            a.axhline(truth[name], ls="--", color="k", lw=1.0, label="truth")
+        # Early updates can be wild; scale the axis to the settled second half.
+        late = np.isfinite(v) & (t >= t[0] + 0.5 * (t[-1] - t[0]))
+        if np.any(late):
+            lo = np.nanmin(v[late] - 3 * s[late])
+            hi = np.nanmax(v[late] + 3 * s[late])
+            if truth is not None and name in truth:
+                lo, hi = min(lo, truth[name]), max(hi, truth[name])
+            pad = 0.1 * (hi - lo) if hi > lo else 1.0
+            a.set_ylim(lo - pad, hi + pad)
+        unit = history.units[i] if i < len(history.units) and history.units[i] else ""
+        a.set_ylabel(f"{name}" + (f" [{unit}]" if unit else ""))
+        a.grid(True, alpha=0.3)
+    axs[0].legend(loc="upper right", fontsize="small")
+    axs[n - 1].set_xlabel("time [s]")
+    return fig
