@@ -142,6 +142,14 @@ class ManeuverSettings:
     trim_s : float
         Span of the running median taken as the trim of each channel, s; much
         longer than a maneuver so that maneuvers do not move it.  Default 20.0.
+    min_input_deg : float
+        Smallest peak control excursion from trim that counts as an input, deg.
+        Default 0.25.
+    incidental_ratio : float
+        A control whose peak excursion is below this fraction of the largest
+        concurrent control excursion (any axis) is a pilot's correction, not an
+        input (real flights: 0.03–0.2 for the held axes, 1 for the flown one).
+        Default 0.25.
     """
 
     window_s: float = 4.0
@@ -160,6 +168,8 @@ class ManeuverSettings:
     activity_level: float = 0.05
     pad_s: float = 0.0
     trim_s: float = 20.0
+    min_input_deg: float = 0.25
+    incidental_ratio: float = 0.25
 
 
 @dataclass(frozen=True)

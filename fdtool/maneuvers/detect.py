@@ -465,7 +465,7 @@ def _segment_features(view: _FlightView, spec: AxisSpec, i0: int, i1: int, s: Ma
 
 
 def rate_segment(view: _FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings,
-                 kind: str | None = None) -> Segment:
+                 kind: str | None = None, controls: Sequence[str] | None = None) -> Segment:
     """Rate the samples ``i0:i1`` of a flight as a maneuver on one axis.
 
     Rating: *good* when response SNR ≥ ``snr_good``, the largest regressor |r|
@@ -473,11 +473,13 @@ def rate_segment(view: _FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: 
     fraction ≥ ``power_threshold``; *usable* when SNR ≥ ``snr_usable``, |r| <
     ``corr_threshold``, condition number ≤ ``cond_usable`` and the band test
     passes; *poor* otherwise.  The evidence lists each criterion.
+    ``controls`` are the deliberately moved controls (:func:`deliberate_inputs`);
+    by default those of the axis whose SNR reaches ``snr_usable``.
     """
     f = _segment_features(view, spec, i0, i1, s)
     snr = f["snr"]
     resp_snr = max((snr[c] for c in f["responses"]), default=0.0)
-    moved = tuple(c for c in f["inputs"] if snr[c] >= s.snr_usable)
+    moved = tuple(c for c in f["inputs"] if snr[c] >= s.snr_usable and (controls is None or c in controls))
     if kind is None:
         if moved:
             main = max(moved, key=lambda c: snr[c])
@@ -548,6 +550,44 @@ def passing_windows(feats, s: ManeuverSettings) -> np.ndarray:
             & (feats.band_fraction >= s.power_threshold) & (feats.corr_rate <= s.corr_rate_max))
 
 
+def _excursions(view: _FlightView, names: Sequence[str], i0: int, i1: int) -> dict[str, np.ndarray]:
+    """|control − trim| over ``i0:i1``, trim = median of the span's first and last half second."""
+    edge = max(2, int(round(0.5 * view.fs)))
+    out = {}
+    for c in names:
+        x = view.x(c)[i0:i1]
+        if x.size < 2 * edge:
+            continue
+        tr = float(np.median(np.concatenate([x[:edge], x[-edge:]])))
+        out[c] = np.abs(x - tr)
+    return out
+
+
+def deliberate_inputs(view: _FlightView, inputs: Sequence[str], i0: int, i1: int,
+                      s: ManeuverSettings) -> tuple[list[str], dict[str, float]]:
+    """The controls of an axis that were moved on purpose over ``i0:i1``.
+
+    A pilot holding the other axes steady moves those controls too, and their
+    noise is so small that the SNR alone calls every correction an input.  A
+    control counts only when its peak excursion from trim reaches
+    ``min_input_deg`` and ``incidental_ratio`` × the largest peak excursion of
+    any control (either axis) over the same span.
+
+    Returns
+    -------
+    kept : list of str
+    peaks : dict of str to float
+        Peak excursion of every control logged, rad.
+    """
+    every = [c for c in ("de", "da", "dr") if view.has(c)]
+    exc = _excursions(view, every, i0, i1)
+    peaks = {c: float(d.max()) for c, d in exc.items()}
+    ref = max(peaks.values(), default=0.0)
+    floor = max(math.radians(s.min_input_deg), s.incidental_ratio * ref)
+    kept = [c for c in inputs if peaks.get(c, 0.0) >= floor and peaks[c] > s.snr_usable * view.noise(c)]
+    return kept, peaks
+
+
 def _activity_clusters(view: _FlightView, inputs: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> list[tuple[int, int]]:
     """Index ranges inside ``i0:i1`` where a control departs from its trim.
 
@@ -558,13 +598,7 @@ def _activity_clusters(view: _FlightView, inputs: Sequence[str], i0: int, i1: in
     ``merge_gap_s`` are one cluster.
     """
     act = np.zeros(i1 - i0, dtype=bool)
-    edge = max(2, int(round(0.5 * view.fs)))
-    for c in inputs:
-        x = view.x(c)[i0:i1]
-        if x.size < 2 * edge:
-            continue
-        tr = float(np.median(np.concatenate([x[:edge], x[-edge:]])))
-        d = np.abs(x - tr)
+    for c, d in _excursions(view, inputs, i0, i1).items():
         thr = max(s.snr_usable * view.noise(c), s.activity_level * float(d.max()))
         if d.max() <= s.snr_usable * view.noise(c):
             continue
@@ -630,11 +664,14 @@ def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: Maneuve
         inputs = [c for c in spec.inputs if view.has(c)]
         pre = int(round(s.pad_s * view.fs))
         for lo, hi in spans:
-            for a, b in _activity_clusters(view, inputs, lo, hi, s):
+            kept, _ = deliberate_inputs(view, inputs, lo, hi, s)
+            if not kept:
+                continue
+            for a, b in _activity_clusters(view, kept, lo, hi, s):
                 a2, b2 = max(0, a - pre), min(view.t.size, b + pre)
                 if (b2 - a2) / view.fs < s.min_duration_s - 0.5 / view.fs:  # half a sample of slack
                     continue
-                segs.append(rate_segment(view, aircraft, spec, a2, b2, s))
+                segs.append(rate_segment(view, aircraft, spec, a2, b2, s, controls=kept))
     segs.sort(key=lambda g: (g.t_start, g.axis != "longitudinal"))
     return segs
 

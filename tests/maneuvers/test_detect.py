@@ -83,7 +83,8 @@ def test_trim_periods_between_maneuvers_hold_no_segment(flights):
 
 def test_snr_threshold_effect():
     """Seed 002: SNR ≥ 3 usable, ≥ 10 good; raising the threshold drops weak maneuvers."""
-    sf = make_flight("de:doublet@10,width=1,amp=0.06", 30.0, seed=3)
+    # noisy sensors (10x) and a small doublet: response SNR between 3 and 10
+    sf = make_flight("de:doublet@10,width=1,amp=0.6", 30.0, seed=3, noise_scale=10.0)
     base = detect_maneuvers(sf.flight, aircraft())
     assert len(base) == 1
     s = base[0]
