@@ -898,12 +898,15 @@ def parse_input_spec(spec: str) -> list[InputEvent]:
     return sorted(events, key=lambda e: (e.t_start, e.channels))
 
 
-def _design_dt(event: InputEvent, t: np.ndarray) -> float:
-    """A sample interval that divides the multisine record, near the time base's own."""
+def _design_dt(event: InputEvent) -> float:
+    """Sample interval of a spec multisine's design grid: 50 samples per period of the top harmonic.
+
+    It depends on the event only (not on the simulation's time base), so a spec
+    gives the same signal at any simulation rate; the peak is then found to
+    about 0.2 % and the signal itself is evaluated analytically.
+    """
     T = event.params["duration_s"]
-    d = float(np.median(np.diff(t))) if t.size > 1 else 0.01
-    d = min(d, 0.25 / event.params["f_max_hz"])  # at least 4 samples per period of the top harmonic
-    return T / math.ceil(T / d - 1e-9)
+    return T / max(64, math.ceil(50.0 * event.params["f_max_hz"] * T - 1e-9))
 
 
 def multisine_design(event: InputEvent, dt: float) -> MultisineDesign:
@@ -943,7 +946,7 @@ def build_inputs(events: Sequence[InputEvent], t: np.ndarray) -> dict[str, np.nd
         amp = p.get("amplitude")
         amps = amp if isinstance(amp, tuple) else (amp,) * len(ev.channels)
         if ev.kind == "multisine":
-            design = multisine_design(ev, _design_dt(ev, tt))
+            design = multisine_design(ev, _design_dt(ev))
             for ch in ev.channels:
                 add(ch, design.evaluate(ch, tt, ev.t_start))
             continue

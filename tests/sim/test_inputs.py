@@ -173,14 +173,21 @@ def test_build_inputs_levels_adding_and_multisine_on_sim_time_base():
     G = (U @ U.T) / np.outer(np.linalg.norm(U, axis=1), np.linalg.norm(U, axis=1))
     assert np.max(np.abs(G - np.eye(3))) < 1e-10
     for c in ("de", "da", "dr"):
-        assert np.max(np.abs(u[c][m])) == pytest.approx(2 * DEG, rel=1e-3)
+        # the peak is set on the design grid (50 samples per top period): a coarser time base
+        # may miss the crest a little, and no sample exceeds the amplitude by more than 0.2 %
+        peak = np.max(np.abs(u[c][m]))
+        assert 0.99 * 2 * DEG < peak < 1.002 * 2 * DEG
 
 
 def test_multisine_spec_amplitude_list_and_band():
     (ev,) = parse_input_spec("de,da,dr:multisine@10,T=10,fmin=0.2,fmax=3,amp=2/1.5/1")
     assert ev.params["amplitude"] == pytest.approx((2 * DEG, 1.5 * DEG, 1 * DEG))
     u = build_inputs([ev], np.round(np.arange(0, 25, 0.01), 10))
-    assert np.max(np.abs(u["da"])) == pytest.approx(1.5 * DEG, rel=1e-3)
+    assert 0.99 * 1.5 * DEG < np.max(np.abs(u["da"])) < 1.002 * 1.5 * DEG
+    # the signal does not depend on the time base it is evaluated on
+    t2 = np.round(np.arange(0, 25, 0.002), 10)
+    u2 = build_inputs([ev], t2)
+    np.testing.assert_allclose(u2["da"][::5], u["da"], atol=1e-15)
 
 
 def test_throttle_amplitude_is_a_fraction():
