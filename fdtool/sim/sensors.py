@@ -21,6 +21,7 @@ Every injected error is returned in ``instrument_errors`` for the truth file.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import zlib
 from dataclasses import dataclass, field
@@ -79,6 +80,45 @@ class SensorSpec:
     channels: tuple[str, ...] = ()
     seed_offset: int = 0
     lever_arms: bool = True
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "sensor spec") -> "SensorSpec":
+        """Build from a mapping with the field names (a TOML table, the inverse of :meth:`to_dict`).
+
+        Raises
+        ------
+        ConfigError
+            For unknown keys or values of the wrong type, naming them.
+        """
+        if not isinstance(d, Mapping):
+            raise ConfigError(f"{where}: must be a table, got {type(d).__name__}")
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - fields
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (allowed: {', '.join(sorted(fields))})")
+        kw: dict[str, Any] = {}
+        for k, v in d.items():
+            if k in ("biases", "scale_factors", "delays_s", "quantization", "colored"):
+                if not isinstance(v, Mapping):
+                    raise ConfigError(f"{where}: {k} must be a table of channel = value")
+                kw[k] = {str(c): (tuple(x) if k == "colored" and isinstance(x, (list, tuple)) else x) for c, x in v.items()}
+            elif k == "channels":
+                if isinstance(v, str) or not all(isinstance(c, str) for c in v):
+                    raise ConfigError(f"{where}: channels must be a list of channel names")
+                kw[k] = tuple(v)
+            elif k == "seed_offset":
+                if isinstance(v, bool) or not isinstance(v, int):
+                    raise ConfigError(f"{where}: seed_offset must be an integer, got {v!r}")
+                kw[k] = v
+            elif k == "lever_arms":
+                if not isinstance(v, bool):
+                    raise ConfigError(f"{where}: lever_arms must be true or false, got {v!r}")
+                kw[k] = v
+            else:  # noise_level, rate_hz
+                if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                    raise ConfigError(f"{where}: {k} must be a number, got {v!r}")
+                kw[k] = None if v is None else float(v)
+        return cls(**kw)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the truth file's ``noise`` entry)."""

@@ -246,3 +246,15 @@ def test_lever_arm_model_explains_real_cockpit_accelerometer(flight_data_dir):
     assert 5.0 < r1[0] < 10.0  # the cockpit is several metres ahead of the CG
     assert abs(r1[0] - r2[0]) < 0.5  # the same position from an elevator and an aileron/rudder flight
     assert res1 < raw1 / 4 and res2 < raw2 / 3
+
+
+def test_spec_from_dict_round_trip_and_errors():
+    s = SensorSpec(noise_level=0.05, rate_hz=50.0, biases={"q": 0.01}, colored={"p": (0.01, 0.5)},
+                   channels=("q", "p"), seed_offset=3)
+    assert SensorSpec.from_dict(s.to_dict()) == s
+    with pytest.raises(ConfigError, match="unknown key.*nois_level"):
+        SensorSpec.from_dict({"nois_level": 0.1})
+    with pytest.raises(ConfigError, match="biases must be a table"):
+        SensorSpec.from_dict({"biases": 0.1})
+    with pytest.raises(ConfigError, match="noise_level must be a number"):
+        SensorSpec.from_dict({"noise_level": "high"})
