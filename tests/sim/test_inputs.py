@@ -362,3 +362,19 @@ def test_generators_describe_the_real_hfb320_elevator_inputs(flight_data_dir):
     m = (t > 20) & (t < 50)
     rms, t0, width, level = _fit_shape(t[m], de[m], pulse, np.arange(24.0, 28.0, 0.05), np.arange(14.0, 18.0, 0.1))
     assert 15.0 < width < 17.0 and rms < 0.1 * level
+
+
+def test_plot_inputs_into_given_axes():
+    import matplotlib.pyplot as plt
+
+    from fdtool.plotting.inputs import plot_inputs
+
+    d = orthogonal_multisine(["de", "da"], 10.0, 0.02, f_max_hz=2.0)
+    fig, axs = plt.subplots(2, 1)
+    assert plot_inputs(d, ax=list(axs)) is fig
+    assert len(axs[0].lines) == 2 and len(axs[1].lines) == 2
+    assert axs[1].get_xlim()[1] == pytest.approx(3.0)  # 1.5 × the top harmonic
+    plt.close(fig)
+    fig = plot_inputs(design_input(["dr"], 10.0, 2.0, kind="doublet"))
+    assert len(fig.axes) == 2
+    plt.close(fig)
