@@ -311,10 +311,11 @@ def optimise_peak_factor(bins: np.ndarray, phases: np.ndarray, n: int, iteration
 
 
 def _shift_to_zero_crossing(f: np.ndarray, ph: np.ndarray, T: float) -> np.ndarray:
-    """Phases of the same periodic signal started at its upward zero crossing nearest to an extremum-free point.
+    """Phases of the same periodic signal shifted in time to start at an upward zero crossing.
 
-    The crossing with the steepest upward slope is taken (well conditioned) and
-    refined by Newton's method on the analytic sum ``Σ sin(2π f_k τ + φ_k)``.
+    Of the upward crossings in one period the steepest is taken (a well-conditioned
+    root), refined by Newton's method on the analytic sum ``Σ sin(2π f_k τ + φ_k)``;
+    the shift τ becomes the phase change ``2π f_k τ`` of each harmonic.
     """
     n = max(64, int(40 * f.max() * T))  # dense enough to see every crossing
     tau = np.arange(n) * (T / n)
