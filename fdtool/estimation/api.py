@@ -1,0 +1,376 @@
+"""``estimate()``: fit every model on the segments by every chosen method.
+
+For each model (:mod:`fdtool.estimation.models`) the segments of its axis are
+turned into coefficients (:mod:`fdtool.estimation.coefficients`), then
+
+* ``ee`` — time-domain equation error (:func:`fdtool.estimation.ols.ols`), all
+  segments together with one bias each, coloured-residual corrected and
+  conventional standard errors;
+* ``fd`` — frequency-domain regression on the same regressors
+  (:func:`fdtool.estimation.frequency.fit_frequency_domain`), all segments together,
+  angular accelerations by jω rather than by numerical differentiation.
+
+Where both ran, every common parameter is compared: a difference beyond the
+combined interval t·sqrt(σ_ee² + σ_fd²) is a warning in both results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import warnings
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..aircraft import AircraftConfig
+from ..errors import ConfigError, DataQualityWarning, EstimationError, IdentifiabilityWarning
+from ..flight import FlightData
+from ..settings import EstimationSettings
+from .coefficients import CoefficientData, segment_coefficients, segment_range
+from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
+from .ols import ols, stack_segments
+from .results import DerivativeTable, EstimationResult
+from .stepwise import stepwise
+
+#: |r| between two regressors above which the pair is reported as collinear
+COLLINEAR_R = 0.9
+#: R² below which a fit is reported as poor
+POOR_R2 = 0.5
+#: peak-to-peak control deflection (rad) / rate (rad/s) that counts as excitation of an axis
+_EXCITE_CONTROL = np.radians(0.5)
+_EXCITE_RATE = np.radians(3.0)
+_AXIS_CONTROLS = {"longitudinal": ("de", "de_left", "de_right"),
+                  "lateral": ("da", "dr", "da_left", "da_right")}
+_BIAS = re.compile(r"_0(_s\d+)?$")
+_AXIS_RATES = {"longitudinal": ("q",), "lateral": ("p", "r")}
+
+
+def check_settings(settings: EstimationSettings) -> None:
+    """Raise :class:`ConfigError` naming the first bad ``[estimation]`` setting."""
+    bad = [m for m in settings.methods if m not in ("ee", "fd")]
+    if bad or not settings.methods:
+        raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee' and/or 'fd'")
+    if settings.cov_type not in ("colored", "conventional"):
+        raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
+    if not 0.0 < settings.confidence < 1.0:
+        raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
+    if settings.smoothing not in ("fourier", "savgol"):
+        raise ConfigError(f"estimation.smoothing = {settings.smoothing!r}: use 'fourier' or 'savgol'")
+    if not 0.0 <= settings.freq_min_hz < settings.freq_max_hz or settings.freq_step_hz <= 0:
+        raise ConfigError(f"estimation.freq_min_hz/freq_max_hz/freq_step_hz = {settings.freq_min_hz}/"
+                          f"{settings.freq_max_hz}/{settings.freq_step_hz}: need 0 <= min < max and step > 0")
+
+
+def excited_axes(data: CoefficientData) -> tuple[str, ...]:
+    """Axes whose controls or rates move in a segment (peak-to-peak ≥ 0.5° or 3°/s)."""
+    out = []
+    for ax in ("longitudinal", "lateral"):
+        ctl = any(k in data and np.ptp(data[k]) >= _EXCITE_CONTROL for k in _AXIS_CONTROLS[ax])
+        rate = any(k in data and np.ptp(data[k]) >= _EXCITE_RATE for k in _AXIS_RATES[ax])
+        if ctl or rate:
+            out.append(ax)
+    return tuple(out)
+
+
+def _segment_axes(seg: Any, data: CoefficientData) -> tuple[str, ...]:
+    ax = getattr(seg, "axis", None)
+    kind = getattr(seg, "kind", None)
+    if ax in ("longitudinal", "lateral") and kind != "manual":
+        return (ax,)
+    return excited_axes(data)
+
+
+def _bias_names(spec: ModelSpec, k: int) -> list[str]:
+    if k == 1:
+        return [spec.parameter("0")]
+    return [f"{spec.parameter('0')}_s{i + 1}" for i in range(k)]
+
+
+def fit_equation_error(
+    spec: ModelSpec,
+    datas: Sequence[CoefficientData],
+    settings: EstimationSettings | None = None,
+) -> EstimationResult:
+    """Equation-error least squares of one model over one or more segments.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    datas : sequence of CoefficientData
+        The segments (each gets its own bias when the model has an intercept).
+    settings : EstimationSettings, optional
+        ``confidence``, ``cov_type`` (the standard error the intervals use) and
+        ``stepwise`` (choose the regressors among the model's by stepwise regression).
+
+    Returns
+    -------
+    EstimationResult
+        ``method = "ee"``; ``table.stderr`` is the coloured-residual corrected standard
+        error unless ``cov_type = "conventional"``; ``fit`` has r2, s, pse,
+        condition_number, n, dof, se_ratio (mean corrected / conventional) and
+        max_abs_corr.
+
+    Raises
+    ------
+    EstimationError
+        No segments, output missing, singular regressors.
+    """
+    settings = settings or EstimationSettings()
+    if not datas:
+        raise EstimationError(f"model {spec.name!r}: no segments to fit")
+    notes: list[str] = []
+    regs, n_ = available_regressors(spec, datas)
+    notes += n_
+    zs = [output_signal(spec, d) for d in datas]
+    # A regressor that does not vary within any segment is not identifiable (with a
+    # bias per segment it would make the problem singular): leave it out, say so.
+    keep = []
+    for r in regs:
+        cols = [regressor_signal(spec, r, d) for d in datas]
+        spread = max(np.ptp(c) for c in cols)
+        scale = max(np.max(np.abs(c)) for c in cols)
+        if spread <= 1e-9 * max(scale, 1e-12) or (spec.intercept and spread == 0):
+            notes.append(f"{spec.parameter(r)} is not excited ({r} constant on the segments) and was left out")
+        else:
+            keep.append(r)
+    regs = tuple(keep)
+    steps: tuple[dict[str, Any], ...] = ()
+    Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regs]) if regs else np.zeros((len(d), 0))
+          for d in datas]
+    X, z, slices = stack_segments(Xs, zs, intercept=spec.intercept)
+    nb = len(datas) if spec.intercept else 0
+    if settings.stepwise and regs:
+        sw = stepwise(X[:, :len(regs)], z, list(regs), forced=X[:, len(regs):] if nb else None)
+        steps = sw.steps
+        if not sw.selected and not nb:
+            raise EstimationError(f"model {spec.name!r}: stepwise regression kept no regressor")
+        idx = [regs.index(r) for r in sw.selected]
+        X = np.hstack([X[:, idx], X[:, len(regs):]])
+        regs = sw.selected
+    fit = ols(X, z, slices)
+    names = [spec.parameter(r) for r in regs]
+    names += _bias_names(spec, nb) if nb else []
+    units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
+    use_colored = settings.cov_type == "colored"
+    cov = fit.cov_colored if use_colored else fit.cov_conventional
+    se = fit.stderr_colored if use_colored else fit.stderr_conventional
+    table = DerivativeTable(tuple(names), fit.theta, se, fit.stderr_conventional, cov, fit.dof,
+                            settings.confidence, "ee", "colored" if use_colored else "conventional",
+                            tuple(units), spec.name)
+    nr = len(regs)
+    corr = fit.correlation[:nr, :nr] if nr else np.zeros((0, 0))
+    max_corr = 0.0
+    for i in range(nr):
+        for j in range(i + 1, nr):
+            c = abs(corr[i, j])
+            max_corr = max(max_corr, c)
+            if c > COLLINEAR_R:
+                notes.append(f"{spec.name}: regressors {regs[i]} and {regs[j]} are collinear (|r| = {c:.3f}); "
+                             f"{spec.parameter(regs[i])} and {spec.parameter(regs[j])} may be poorly separated")
+    if fit.r2 < POOR_R2:
+        notes.append(f"{spec.name}: poor fit (R² = {fit.r2:.3f}); the model may be missing terms or the "
+                     f"segments may not excite it")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = fit.stderr_colored / fit.stderr_conventional
+    for w in notes:
+        warnings.warn(w, IdentifiabilityWarning if ("collinear" in w or "excited" in w) else DataQualityWarning,
+                      stacklevel=2)
+    stats = {
+        "r2": fit.r2, "s": float(np.sqrt(fit.s2)), "pse": fit.pse, "condition_number": fit.condition_number,
+        "n": fit.n, "dof": fit.dof, "se_ratio": float(np.nanmean(ratio)), "max_abs_corr": max_corr,
+        "n_segments": len(datas),
+    }
+    time = np.concatenate([d.time for d in datas])
+    return EstimationResult(
+        model=spec.name, method="ee", table=table, fit=stats, time=time, measured=z, modelled=fit.fitted,
+        regressors=tuple(regs), correlation=corr, segments=tuple(d.segment for d in datas),
+        warnings=tuple(notes), steps=steps,
+        extra={"spec": spec.to_dict(), "output_unit": spec.output_unit,
+               "stderr_colored": fit.stderr_colored.tolist(), "segment_slices": [(s.start, s.stop) for s in slices]},
+    )
+
+
+def fit_frequency(
+    spec: ModelSpec,
+    datas: Sequence[CoefficientData],
+    regressors: Sequence[str],
+    settings: EstimationSettings | None = None,
+) -> EstimationResult:
+    """Frequency-domain regression of one model on the same regressors as ``ee``.
+
+    Calls :func:`fdtool.estimation.frequency.fit_frequency_domain` with all segments
+    (no bias: the zero frequency is not used).  Angular accelerations that were not
+    logged enter as jω times the transform of the rates (``y_dot_of``).
+
+    Raises
+    ------
+    EstimationError
+        The frequency-domain module is not installed, or a segment is too short.
+    """
+    settings = settings or EstimationSettings()
+    try:
+        from .frequency import fit_frequency_domain
+    except ImportError:
+        raise EstimationError("method 'fd' needs fdtool.estimation.frequency, which is not installed") from None
+    names = tuple(spec.parameter(r) for r in regressors)
+    units = tuple(spec.unit(r) for r in regressors)
+    if not regressors:
+        raise EstimationError(f"model {spec.name!r}: no regressors for the frequency-domain fit")
+    freqs = np.arange(settings.freq_min_hz, settings.freq_max_hz + 0.5 * settings.freq_step_hz,
+                      settings.freq_step_hz)
+    freqs = freqs[freqs > 0]
+    nyq = 0.5 / max(d.dt for d in datas)
+    freqs = freqs[freqs < nyq]
+    Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regressors]) for d in datas]
+    ys, ydots = [], []
+    for d in datas:
+        y, yd = _fd_output(spec, d)
+        ys.append(y)
+        ydots.append(yd)
+    use_dot = all(yd is not None for yd in ydots)
+    if not use_dot:
+        ys = [output_signal(spec, d) for d in datas]
+    res = fit_frequency_domain(Xs, ys, datas[0].dt, freqs, list(names), model=spec.name, units=list(units),
+                               confidence=settings.confidence, y_dot_of=ydots if use_dot else None,
+                               cov_type=settings.cov_type, segment_times=[d.segment for d in datas])
+    return dataclasses.replace(res, segments=tuple(d.segment for d in datas), regressors=tuple(regressors))
+
+
+#: state-space output -> state whose derivative it is
+_STATE_OF = {"alpha_dot": "alpha", "u_dot": "u", "q_dot": "q", "beta_dot": "beta", "p_dot": "p", "r_dot": "r"}
+
+
+def _fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarray | None]:
+    """Output for the frequency domain as ``y + ż``: derivatives by jω, not by differencing."""
+    if spec.form == "state_space":
+        state = _STATE_OF[spec.output]
+        key = {"p": "pdot", "q": "qdot", "r": "rdot"}.get(state)
+        if key and d.sources.get(key) == "logged":
+            return output_signal(spec, d), None
+        if state == "u" and "u" not in d:
+            state = "V"
+        return np.zeros(len(d)), np.asarray(d[state])
+    if "_dot_" + spec.output in d:
+        return np.asarray(d["_rest_" + spec.output]), np.asarray(d["_dot_" + spec.output])
+    return output_signal(spec, d), None
+
+
+def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[EstimationResult, EstimationResult]:
+    """Flag parameters on which two results disagree beyond their combined interval.
+
+    A parameter disagrees when |θ_a − θ_b| > t·sqrt(σ_a² + σ_b²), t the larger of the
+    two tables' interval quantiles.  Biases (``_0``) are not compared (the frequency
+    domain does not estimate them).
+
+    Returns
+    -------
+    tuple of EstimationResult
+        Copies of ``a`` and ``b`` with the disagreements added to ``warnings`` and
+        ``extra["agreement"]`` (per parameter: difference, combined σ, agrees).
+    """
+    ta, tb = a.table, b.table
+    tq = max(ta.t_quantile, tb.t_quantile)
+    agree: dict[str, dict[str, Any]] = {}
+    msgs = []
+    for n in ta.names:
+        if n not in tb.names or _BIAS.search(n):
+            continue
+        d = ta.value(n) - tb.value(n)
+        sig = float(np.hypot(ta.se(n), tb.se(n)))
+        ok = abs(d) <= tq * sig
+        agree[n] = {"difference": d, "combined_stderr": sig, "agrees": bool(ok)}
+        if not ok:
+            msgs.append(f"{a.model}: {n} differs between {a.method} ({ta.value(n):.4g} ± {ta.se(n):.2g}) and "
+                        f"{b.method} ({tb.value(n):.4g} ± {tb.se(n):.2g}) beyond the combined "
+                        f"{ta.confidence:.0%} interval")
+    for m in msgs:
+        warnings.warn(m, DataQualityWarning, stacklevel=2)
+    out = []
+    for r, other in ((a, b), (b, a)):
+        extra = dict(r.extra)
+        extra["agreement"] = {"with": other.method, "parameters": agree}
+        out.append(dataclasses.replace(r, warnings=tuple(r.warnings) + tuple(msgs), extra=extra))
+    return out[0], out[1]
+
+
+def estimate(
+    flight: FlightData,
+    aircraft: AircraftConfig,
+    segments: Sequence[Any],
+    settings: EstimationSettings | None = None,
+) -> list[EstimationResult]:
+    """Stability and control derivatives of every model by every method.
+
+    Parameters
+    ----------
+    flight : FlightData
+        Uniform canonical flight (SI units, radians), after compatibility correction
+        when that stage ran.
+    aircraft : AircraftConfig
+        Geometry, mass, inertia, thrust model and optional ``[models]`` table.
+    segments : sequence
+        :class:`fdtool.maneuvers.Segment` objects (their ``axis`` chooses the models
+        fitted on them) or ``(t_start, t_end)`` pairs in s (the axes are then those
+        whose controls or rates move, see :func:`excited_axes`).
+    settings : EstimationSettings, optional
+        Methods, models, confidence, covariance type, stepwise, frequencies, smoothing.
+
+    Returns
+    -------
+    list of EstimationResult
+        One per model and method, ``ee`` before ``fd`` for each model.
+
+    Raises
+    ------
+    EstimationError
+        No segments, no model can be fitted, or a fit fails.
+    ConfigError
+        Bad ``[estimation]`` settings or ``[models]`` table.
+    """
+    settings = settings or EstimationSettings()
+    check_settings(settings)
+    segments = list(segments)
+    if not segments:
+        raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
+                              "find some")
+    for s in segments:
+        segment_range(s)
+    datas = segment_coefficients(flight, aircraft, segments, settings.smoothing)
+    seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
+    axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]
+    where = aircraft.path or f"aircraft config {aircraft.name!r}"
+    specs = resolve_models(settings.models, aircraft.extra, axes, where)
+    explicit = bool(settings.models) or bool((aircraft.extra or {}).get("models"))
+    if not specs:
+        raise EstimationError("no model to fit: the segments excite neither axis (no control or rate motion); "
+                              "name models in estimation.models")
+    results: list[EstimationResult] = []
+    for spec in specs:
+        used = [d for d, a in zip(datas, seg_axes) if spec.axis in a]
+        if not used:
+            if not explicit:
+                continue
+            used = list(datas)  # a model the user asked for is fitted on every segment
+        try:
+            for d in used:
+                output_signal(spec, d)
+        except EstimationError as e:
+            if explicit:
+                raise EstimationError(f"model {spec.name!r}: {e}") from None
+            warnings.warn(f"model {spec.name!r} skipped: {e}", DataQualityWarning, stacklevel=2)
+            continue
+        ee = fit_equation_error(spec, used, settings)
+        fd = None
+        if "fd" in settings.methods:
+            fd = fit_frequency(spec, used, ee.regressors, settings)
+            if "ee" in settings.methods:
+                ee, fd = compare_methods(ee, fd)
+        if "ee" in settings.methods:
+            results.append(ee)
+        if fd is not None:
+            results.append(fd)
+    if not results:
+        raise EstimationError("no model could be fitted on the segments (see the warnings)")
+    return results

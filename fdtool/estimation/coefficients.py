@@ -1,0 +1,411 @@
+"""Aerodynamic force and moment coefficients from flight data.
+
+The "measured" outputs of the equation-error method (Klein & Morelli 2006, §3.5
+and §5.2; seed 002 §2.1.2):
+
+* forces from the specific-force (accelerometer) readings at the CG, minus thrust::
+
+      CX = (m ax − Tx) / (q̄ S),  CY = (m ay − Ty) / (q̄ S),  CZ = (m az − Tz) / (q̄ S)
+      CL = −CZ cos α + CX sin α,  CD = −CX cos α − CZ sin α
+
+* moments from the rigid-body rotational equation with the full inertia tensor
+  (products of inertia included), minus the thrust moment::
+
+      [L M N]ᵀ = I ω̇ + ω × (I ω) − r_T × T
+      Cl = L / (q̄ S b),  Cm = M / (q̄ S c̄),  Cn = N / (q̄ S b)
+
+* nondimensional rates p̂ = p b / 2V, q̂ = q c̄ / 2V, r̂ = r b / 2V.
+
+Angular accelerations are the logged ``pdot qdot rdot`` when present, otherwise
+the smoothed numerical derivative of the rates.  Accelerometers away from the CG
+are moved to it (ω̇ × r + ω × (ω × r)) when the config gives their position.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..aircraft import AircraftConfig
+from ..errors import DataQualityWarning, EstimationError
+from ..flight import FlightData
+
+#: coefficient -> unit
+COEFFICIENTS = ("CX", "CY", "CZ", "CL", "CD", "Cl", "Cm", "Cn")
+
+#: channels that pass from the flight to the coefficient data unchanged when present
+PASS_THROUGH = ("alpha", "beta", "V", "p", "q", "r", "phi", "theta", "psi", "u", "v", "w",
+                "de", "da", "dr", "de_left", "de_right", "da_left", "da_right", "df", "throttle",
+                "thrust", "ax", "ay", "az", "qbar", "rho", "mach", "h")
+
+
+@dataclass(frozen=True)
+class CoefficientData:
+    """Coefficients and regressor signals of one segment on a uniform time base.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Sample times, s.
+    dt : float
+        Sample interval, s.
+    signals : mapping of str to numpy.ndarray
+        ``CX CY CZ CL CD Cl Cm Cn`` (1), ``phat qhat rhat`` (1), ``pdot qdot rdot`` (rad/s²),
+        ``alphadot betadot`` (rad/s), ``alphadothat`` (α̇c̄/2V), ``Vdot udot`` (m/s²) and the flight's channels of :data:`PASS_THROUGH`
+        (SI units, radians).
+    segment : tuple of float
+        Time range of the segment, s.
+    sources : mapping of str to str
+        How the derived signals were obtained (``"logged"``, ``"differentiated"``...).
+    """
+
+    time: np.ndarray
+    dt: float
+    signals: Mapping[str, np.ndarray]
+    segment: tuple[float, float]
+    sources: Mapping[str, str] = field(default_factory=dict)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.signals
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise EstimationError(
+                f"signal {name!r} is not available for segment {self.segment[0]:.2f}-{self.segment[1]:.2f} s "
+                f"(have: {', '.join(sorted(self.signals))})") from None
+
+    def __len__(self) -> int:
+        return int(self.time.size)
+
+
+# -- pure kernels ------------------------------------------------------------------
+
+def nondimensional_rates(p: np.ndarray, q: np.ndarray, r: np.ndarray, V: np.ndarray,
+                         span_m: float, chord_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """p̂ = p b/2V, q̂ = q c̄/2V, r̂ = r b/2V.
+
+    Parameters
+    ----------
+    p, q, r : array_like
+        Body rates, rad/s.
+    V : array_like
+        True airspeed, m/s.
+    span_m, chord_m : float
+        Span b and mean aerodynamic chord c̄, m.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        p̂, q̂, r̂ (dimensionless, radians).
+    """
+    V = np.asarray(V, dtype=float)
+    return (np.asarray(p) * span_m / (2 * V), np.asarray(q) * chord_m / (2 * V),
+            np.asarray(r) * span_m / (2 * V))
+
+
+def force_coefficients(ax: np.ndarray, ay: np.ndarray, az: np.ndarray, qbar: np.ndarray,
+                       mass_kg: float, wing_area_m2: float, alpha: np.ndarray | None = None,
+                       thrust_body: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Body-axis force coefficients (and lift/drag when α is given).
+
+    Parameters
+    ----------
+    ax, ay, az : array_like
+        Specific force at the CG, body axes, m/s² (``az`` ≈ −g in level flight).
+    qbar : array_like
+        Dynamic pressure, Pa.
+    mass_kg : float
+        Mass, kg.
+    wing_area_m2 : float
+        Reference area, m².
+    alpha : array_like, optional
+        Angle of attack, rad (for CL, CD).
+    thrust_body : array_like, shape (N, 3), optional
+        Thrust force in body axes, N; removed so the coefficients are aerodynamic.
+
+    Returns
+    -------
+    dict
+        ``CX, CY, CZ`` and, with ``alpha``, ``CL, CD`` (dimensionless).
+    """
+    qS = np.asarray(qbar, dtype=float) * wing_area_m2
+    F = np.column_stack([ax, ay, az]).astype(float) * mass_kg
+    if thrust_body is not None:
+        F = F - np.asarray(thrust_body, dtype=float)
+    out = {"CX": F[:, 0] / qS, "CY": F[:, 1] / qS, "CZ": F[:, 2] / qS}
+    if alpha is not None:
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        out["CL"] = -out["CZ"] * ca + out["CX"] * sa
+        out["CD"] = -out["CX"] * ca - out["CZ"] * sa
+    return out
+
+
+def aero_moments(omega: np.ndarray, omega_dot: np.ndarray, inertia: np.ndarray) -> np.ndarray:
+    """Total moment about the CG from Euler's equation, I ω̇ + ω × (I ω).
+
+    Parameters
+    ----------
+    omega : array_like, shape (N, 3)
+        Body rates p, q, r, rad/s.
+    omega_dot : array_like, shape (N, 3)
+        Angular accelerations, rad/s².
+    inertia : array_like, shape (3, 3)
+        Inertia tensor about the CG, kg·m² (off-diagonal −Ixz, as
+        :attr:`AircraftConfig.inertia`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 3)
+        Moments L, M, N, N·m.
+    """
+    w = np.asarray(omega, dtype=float)
+    wd = np.asarray(omega_dot, dtype=float)
+    J = np.asarray(inertia, dtype=float)
+    return wd @ J.T + np.cross(w, w @ J.T)
+
+
+def moment_coefficients(omega: np.ndarray, omega_dot: np.ndarray, inertia: np.ndarray,
+                        qbar: np.ndarray, wing_area_m2: float, span_m: float, chord_m: float,
+                        thrust_moment: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Cl, Cm, Cn from rates and angular accelerations.
+
+    Parameters
+    ----------
+    omega, omega_dot, inertia
+        See :func:`aero_moments` (rad/s, rad/s², kg·m²).
+    qbar : array_like
+        Dynamic pressure, Pa.
+    wing_area_m2, span_m, chord_m : float
+        S (m²), b (m), c̄ (m).
+    thrust_moment : array_like, shape (N, 3), optional
+        Moment of the thrust about the CG, N·m (removed).
+
+    Returns
+    -------
+    dict
+        ``Cl, Cm, Cn`` (dimensionless).
+    """
+    Mom = aero_moments(omega, omega_dot, inertia)
+    if thrust_moment is not None:
+        Mom = Mom - np.asarray(thrust_moment, dtype=float)
+    qS = np.asarray(qbar, dtype=float) * wing_area_m2
+    return {"Cl": Mom[:, 0] / (qS * span_m), "Cm": Mom[:, 1] / (qS * chord_m), "Cn": Mom[:, 2] / (qS * span_m)}
+
+
+def smoothed_derivative(x: np.ndarray, dt: float, method: str = "fourier") -> np.ndarray:
+    """Time derivative of a noisy signal, d x / dt (units of x per second).
+
+    Uses :func:`fdtool.dsp.differentiate.derivative` when that module is installed
+    (global Fourier smoothing or Savitzky–Golay, per ``method``); otherwise a
+    Savitzky–Golay derivative (cubic over a window of about 0.2 s, at least 7
+    samples) — a local polynomial fit that smooths and differentiates at once, so
+    the noise is not amplified as by a raw central difference.
+
+    Parameters
+    ----------
+    x : array_like
+        Uniformly sampled signal.
+    dt : float
+        Sample interval, s.
+    method : str
+        ``fourier`` or ``savgol`` (EstimationSettings.smoothing).
+    """
+    x = np.asarray(x, dtype=float)
+    try:
+        from ..dsp.differentiate import derivative  # the DSP stage's smoother, when present
+    except ImportError:
+        derivative = None
+    if derivative is not None:
+        return np.asarray(derivative(x, dt, method=method), dtype=float)
+    from scipy.signal import savgol_filter
+
+    n = x.size
+    win = max(7, int(round(0.2 / dt)) | 1)
+    if win > n:
+        win = n if n % 2 else n - 1
+    if win < 5:
+        return np.gradient(x, dt)
+    return savgol_filter(x, win, 3, deriv=1, delta=dt, mode="interp")
+
+
+# -- from a flight -------------------------------------------------------------------
+
+def _thrust(fl: FlightData, aircraft: AircraftConfig, n: int) -> tuple[np.ndarray | None, np.ndarray | None, str]:
+    """Thrust force (body axes, N) and moment (N·m) when the config models thrust."""
+    prop = dict(aircraft.propulsion or {})
+    ch = str(prop.get("thrust_channel", "thrust"))
+    if ch not in fl:
+        if prop.get("thrust_channel"):
+            raise EstimationError(f"aircraft config {aircraft.name!r}: propulsion.thrust_channel {ch!r} "
+                                  f"is not a channel of the flight")
+        return None, None, "none"
+    T = fl.values(ch)
+    eps = np.radians(float(prop.get("thrust_angle_deg", 0.0)))  # thrust line pitched nose-up by eps
+    F = np.column_stack([T * np.cos(eps), np.zeros(n), -T * np.sin(eps)])
+    pos = prop.get("thrust_position_m")
+    Mom = None
+    if pos is not None:
+        try:
+            r = np.asarray([float(v) for v in pos]) - np.asarray(aircraft.cg_m, dtype=float)
+        except (TypeError, ValueError):
+            r = np.zeros(0)
+        if r.shape != (3,):
+            raise EstimationError(f"aircraft config {aircraft.name!r}: propulsion.thrust_position_m must be "
+                                  f"three numbers (m), got {pos!r}")
+        Mom = np.cross(np.broadcast_to(r, F.shape), F)
+    return F, Mom, ch
+
+
+def compute_coefficients(
+    flight: FlightData,
+    aircraft: AircraftConfig,
+    t_range: tuple[float, float] | None = None,
+    smoothing: str = "fourier",
+    accel_lever_arm: bool = True,
+) -> CoefficientData:
+    """Aerodynamic coefficients and regressor signals over one time range.
+
+    Parameters
+    ----------
+    flight : FlightData
+        Uniform canonical flight (SI).  Needs ``p q r`` and ``qbar`` (or ``rho`` and
+        ``V``) for moments, ``ax ay az`` for forces, ``V`` for the rate normalisation.
+    aircraft : AircraftConfig
+        Geometry, mass, inertia (with Ixz), accelerometer position, thrust model.
+    t_range : (float, float), optional
+        Segment, s.  Derivatives are taken over the segment only so that separate
+        maneuvers do not leak into each other.
+    smoothing : str
+        Differentiation method for angular accelerations and α̇, β̇ (see
+        :func:`smoothed_derivative`).
+    accel_lever_arm : bool
+        Move the accelerometer reading to the CG when ``sensors.accelerometer`` is
+        configured (turn off if an earlier stage already did).
+
+    Returns
+    -------
+    CoefficientData
+
+    Raises
+    ------
+    EstimationError
+        The flight is not uniform, the segment is too short, or a needed channel is missing.
+    """
+    if not flight.is_uniform:
+        raise EstimationError("estimation needs a uniform flight: resample it first (fdtool.FlightData.resample)")
+    fl = flight.slice(*t_range) if t_range is not None else flight
+    if not len(fl) or fl[fl.names[0]].samples < 8:
+        lo, hi = t_range if t_range else (flight.t_start, flight.t_end)
+        raise EstimationError(f"segment {lo:.2f}-{hi:.2f} s has fewer than 8 samples")
+    t = np.asarray(fl[fl.names[0]].time)
+    dt = float(np.median(np.diff(t)))
+    n = t.size
+    sig: dict[str, np.ndarray] = {k: fl.values(k) for k in PASS_THROUGH if k in fl}
+    for k, v in sig.items():
+        if not np.all(np.isfinite(v)):
+            raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
+    for k in ("pdot", "qdot", "rdot"):
+        if k in fl and not np.all(np.isfinite(fl.values(k))):
+            raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
+    src: dict[str, str] = {}
+    if "qbar" not in sig and "rho" in sig and "V" in sig:
+        sig["qbar"] = 0.5 * sig["rho"] * sig["V"] ** 2
+        src["qbar"] = "rho*V^2/2"
+    S, b, c = aircraft.wing_area_m2, aircraft.span_m, aircraft.chord_m
+    have_rates = all(k in sig for k in ("p", "q", "r"))
+    if have_rates:
+        omega = np.column_stack([sig["p"], sig["q"], sig["r"]])
+        acc = []
+        for k in ("p", "q", "r"):
+            if k + "dot" in fl:
+                acc.append(fl.values(k + "dot"))
+                src[k + "dot"] = "logged"
+            else:
+                acc.append(smoothed_derivative(sig[k], dt, smoothing))
+                src[k + "dot"] = f"differentiated ({smoothing})"
+        omega_dot = np.column_stack(acc)
+        for i, k in enumerate(("pdot", "qdot", "rdot")):
+            sig[k] = omega_dot[:, i]
+        if "V" in sig:
+            sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(sig["p"], sig["q"], sig["r"], sig["V"], b, c)
+    for k in ("alpha", "beta", "V", "u"):
+        if k in sig:
+            sig[k + "dot"] = smoothed_derivative(sig[k], dt, smoothing)
+            src[k + "dot"] = f"differentiated ({smoothing})"
+    if "alphadot" in sig and "V" in sig:
+        sig["alphadothat"] = sig["alphadot"] * c / (2 * sig["V"])  # α̇ c̄ / 2V, the Cm_alphadot regressor
+    if "qbar" in sig:
+        qbar = sig["qbar"]
+        if np.any(qbar <= 0):
+            raise EstimationError(f"dynamic pressure qbar is not positive in segment {t[0]:.2f}-{t[-1]:.2f} s")
+        F_T, M_T, tsrc = _thrust(fl, aircraft, n)
+        src["thrust"] = tsrc
+        if all(k in sig for k in ("ax", "ay", "az")):
+            a = np.column_stack([sig["ax"], sig["ay"], sig["az"]])
+            rpos = aircraft.sensor_position("accelerometer")
+            if accel_lever_arm and have_rates and np.any(rpos != 0):
+                # specific force at the sensor = at CG + ω̇ × r + ω × (ω × r)
+                a = a - (np.cross(omega_dot, rpos) + np.cross(omega, np.cross(omega, rpos)))
+                src["accel"] = f"moved to CG from {rpos.tolist()} m"
+            sig.update(force_coefficients(a[:, 0], a[:, 1], a[:, 2], qbar, aircraft.mass_kg, S,
+                                          sig.get("alpha"), F_T))
+        if have_rates:
+            sig.update(moment_coefficients(omega, omega_dot, aircraft.inertia, qbar, S, b, c, M_T))
+            if any(src[k + "dot"] != "logged" for k in ("p", "q", "r")):
+                # For the frequency domain: Cx = d/dt(z) + rest with z = (J ω)/(q̄̄ S l), q̄̄ the
+                # segment mean, so the transform of the angular-acceleration part is jω Z
+                # (no numerical differentiation there); rest holds the differentiated remainder.
+                J = aircraft.inertia
+                Jw = omega @ J.T
+                Jwd = omega_dot @ J.T
+                qm = float(np.mean(qbar))
+                for i, (co, ln) in enumerate((("Cl", b), ("Cm", c), ("Cn", b))):
+                    sig["_dot_" + co] = Jw[:, i] / (qm * S * ln)
+                    sig["_rest_" + co] = sig[co] - Jwd[:, i] / (qm * S * ln)
+    else:
+        warnings.warn(f"no qbar (or rho and V) in segment {t[0]:.2f}-{t[-1]:.2f} s: "
+                      f"aerodynamic coefficients cannot be formed", DataQualityWarning, stacklevel=2)
+    for k, v in sig.items():
+        if not np.all(np.isfinite(v)):
+            raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
+    seg = (float(t[0]), float(t[-1])) if t_range is None else (float(t_range[0]), float(t_range[1]))
+    return CoefficientData(t, dt, sig, seg, src)
+
+
+def segment_coefficients(
+    flight: FlightData,
+    aircraft: AircraftConfig,
+    segments: Sequence[Any],
+    smoothing: str = "fourier",
+    accel_lever_arm: bool = True,
+) -> list[CoefficientData]:
+    """:func:`compute_coefficients` for each segment.
+
+    Parameters
+    ----------
+    segments : sequence
+        :class:`fdtool.maneuvers.Segment` objects or ``(t_start, t_end)`` pairs, s.
+    """
+    return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, accel_lever_arm)
+            for s in segments]
+
+
+def segment_range(seg: Any) -> tuple[float, float]:
+    """``(t_start, t_end)`` of a Segment, a mapping or a pair, s."""
+    if hasattr(seg, "t_start") and hasattr(seg, "t_end"):
+        lo, hi = float(seg.t_start), float(seg.t_end)
+    elif isinstance(seg, Mapping):
+        lo, hi = float(seg["t_start"]), float(seg["t_end"])
+    else:
+        try:
+            lo, hi = (float(x) for x in seg)
+        except (TypeError, ValueError):
+            raise EstimationError(f"segment {seg!r} is not a (t_start, t_end) pair") from None
+    if not hi > lo:
+        raise EstimationError(f"segment {lo:g}:{hi:g} s is empty (end must be after start)")
+    return lo, hi

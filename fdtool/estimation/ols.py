@@ -1,0 +1,248 @@
+"""Ordinary least squares with conventional and coloured-residual corrected covariance.
+
+The kernel behind the time-domain equation-error method (Klein & Morelli 2006,
+ch. 5; SIDPAC ``lesq`` and ``r_colores``).  For the model ``z = X θ + v``:
+
+* estimate θ̂ = (XᵀX)⁻¹ Xᵀz, residuals v̂ = z − Xθ̂, fit error s² = v̂ᵀv̂ / (N − n);
+* conventional covariance s² (XᵀX)⁻¹, which assumes white residuals;
+* coloured-residual corrected covariance (Morelli & Klein 1997)::
+
+      Cov(θ̂) = (XᵀX)⁻¹ [ Σ_i Σ_j x(i) R̂vv(i−j) x(j)ᵀ ] (XᵀX)⁻¹
+
+  with R̂vv(k) = (1/N) Σ_t v̂(t) v̂(t+k) the residual autocorrelation estimate.
+  Equation-error residuals of real flight data are strongly coloured (model
+  structure error, turbulence, smoothed differentiation); the conventional
+  standard errors are then too small, typically by a factor of 2 to 4.
+
+Several segments (maneuvers) can be fitted together, each with its own bias;
+the residual autocorrelation is estimated and applied within each segment only
+(samples of different maneuvers are not neighbours in time).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy import signal
+
+from ..errors import EstimationError
+
+
+@dataclass(frozen=True)
+class OLSFit:
+    """Result of :func:`ols` (arrays only; :mod:`fdtool.estimation.api` wraps it).
+
+    Attributes
+    ----------
+    theta : numpy.ndarray
+        Estimates, shape ``(n,)``, in the units of ``z`` per unit of each regressor.
+    cov_conventional, cov_colored : numpy.ndarray
+        ``(n, n)`` covariance matrices (see the module docstring).
+    fitted, residuals : numpy.ndarray
+        ``X θ̂`` and ``z − X θ̂``, shape ``(N,)``.
+    s2 : float
+        Fit error variance v̂ᵀv̂ / (N − n), units of z squared.
+    r2 : float
+        Coefficient of determination 1 − SSE / Σ(z − z̄)², z̄ the mean of all samples.
+    pse : float
+        Predicted squared error SSE/N + σ²_max n / N (Klein & Morelli eq. 5.93),
+        σ²_max = Σ(z − z̄)²/N.
+    condition_number : float
+        2-norm condition number of X with columns scaled to unit length (so that
+        units do not matter; > 1e3–1e4 means near collinearity).
+    correlation : numpy.ndarray
+        Correlation matrix of the columns of X (bias columns give NaN rows).
+    n, dof : int
+        Number of samples and residual degrees of freedom N − n.
+    """
+
+    theta: np.ndarray
+    cov_conventional: np.ndarray
+    cov_colored: np.ndarray
+    fitted: np.ndarray
+    residuals: np.ndarray
+    s2: float
+    r2: float
+    pse: float
+    condition_number: float
+    correlation: np.ndarray
+    n: int
+    dof: int
+
+    @property
+    def stderr_conventional(self) -> np.ndarray:
+        """sqrt(diag(s² (XᵀX)⁻¹))."""
+        return np.sqrt(np.clip(np.diag(self.cov_conventional), 0.0, None))
+
+    @property
+    def stderr_colored(self) -> np.ndarray:
+        """sqrt(diag) of the coloured-residual corrected covariance."""
+        return np.sqrt(np.clip(np.diag(self.cov_colored), 0.0, None))
+
+
+def residual_autocorrelation(v: np.ndarray) -> np.ndarray:
+    """Biased autocorrelation estimate R̂vv(k) = (1/N) Σ_t v(t) v(t+k), k = 0…N−1.
+
+    Parameters
+    ----------
+    v : array_like, shape (N,)
+        Residuals (units of the output).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        R̂vv at lags 0…N−1 (units of the output squared).  The biased (1/N) form is
+        used, as in SIDPAC, because it gives a positive semi-definite Toeplitz matrix.
+    """
+    v = np.asarray(v, dtype=float)
+    n = v.size
+    # FFT correlation with zero padding to 2N avoids circular wrap-around.
+    nfft = 1 << int(np.ceil(np.log2(max(2 * n, 2))))
+    f = np.fft.rfft(v, nfft)
+    r = np.fft.irfft(f * np.conj(f), nfft)[:n]
+    return r / n
+
+
+def colored_middle(X: np.ndarray, v: np.ndarray, max_lag: int | None = None) -> np.ndarray:
+    """Σ_i Σ_j x(i) R̂vv(i−j) x(j)ᵀ for one contiguous record.
+
+    Parameters
+    ----------
+    X : array_like, shape (N, n)
+        Regressors.
+    v : array_like, shape (N,)
+        Residuals.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n)
+        The middle matrix of the coloured-residual covariance.  Computed as
+        Xᵀ (T X) with T the Toeplitz matrix of R̂vv; T X is a convolution, done by FFT
+        (O(N log N) instead of the O(N²) double sum).
+    """
+    X = np.asarray(X, dtype=float)
+    r = residual_autocorrelation(v)
+    if max_lag is not None and max_lag < r.size:
+        # Bartlett lag window: tapers the noisy far lags of R̂vv (keeps T positive semi-definite)
+        w = np.clip(1.0 - np.arange(r.size) / (max_lag + 1.0), 0.0, None)
+        r = r * w
+    kernel = np.concatenate([r[:0:-1], r])  # lags −(N−1)…(N−1)
+    n = X.shape[0]
+    TX = signal.fftconvolve(X, kernel[:, None], mode="full", axes=0)[n - 1:2 * n - 1]
+    M = X.T @ TX
+    return 0.5 * (M + M.T)
+
+
+def ols(
+    X: np.ndarray,
+    z: np.ndarray,
+    segments: Sequence[slice] | None = None,
+) -> OLSFit:
+    """Least-squares fit with both covariance estimates and fit statistics.
+
+    Parameters
+    ----------
+    X : array_like, shape (N, n)
+        Regressor matrix (columns in any units; a bias column of ones when the model
+        has an intercept).
+    z : array_like, shape (N,)
+        Measured output.
+    segments : sequence of slice, optional
+        Contiguous records making up the rows of X (several maneuvers stacked);
+        the coloured-residual correction is applied within each.  Default: one record.
+
+    Returns
+    -------
+    OLSFit
+
+    Raises
+    ------
+    EstimationError
+        Too few samples, non-finite data, or a rank-deficient regressor matrix.
+    """
+    X = np.asarray(X, dtype=float)
+    z = np.asarray(z, dtype=float).ravel()
+    if X.ndim != 2 or X.shape[0] != z.size:
+        raise EstimationError(f"regressor matrix of shape {X.shape} does not match {z.size} output samples")
+    N, n = X.shape
+    if N <= n:
+        raise EstimationError(f"{N} samples are not enough to estimate {n} parameters")
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(z))):
+        raise EstimationError("regressors or output contain NaN or inf")
+    norms = np.linalg.norm(X, axis=0)
+    if np.any(norms == 0):
+        raise EstimationError(f"regressor column(s) {list(np.flatnonzero(norms == 0))} are identically zero")
+    Xs = X / norms
+    # Solve on the column-scaled matrix via SVD: accurate, and gives the condition number.
+    U, sv, Vt = np.linalg.svd(Xs, full_matrices=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    if not np.isfinite(cond) or cond > 1e12:
+        raise EstimationError(f"regressors are linearly dependent (condition number {cond:.3g})")
+    theta_s = Vt.T @ ((U.T @ z) / sv)
+    theta = theta_s / norms
+    # (XᵀX)⁻¹ = D⁻¹ V S⁻² Vᵀ D⁻¹ with D the column scaling.
+    XtX_inv = (Vt.T / sv**2) @ Vt / np.outer(norms, norms)
+    fitted = X @ theta
+    res = z - fitted
+    dof = N - n
+    sse = float(res @ res)
+    s2 = sse / dof
+    cov_conv = s2 * XtX_inv
+    segs = list(segments) if segments else [slice(0, N)]
+    middle = np.zeros((n, n))
+    for sl in segs:
+        middle += colored_middle(X[sl], res[sl])
+    cov_col = XtX_inv @ middle @ XtX_inv
+    cov_col = 0.5 * (cov_col + cov_col.T)
+    zc = z - z.mean()
+    sst = float(zc @ zc)
+    r2 = 1.0 - sse / sst if sst > 0 else 1.0
+    pse = sse / N + (sst / N) * n / N
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Xc = X - X.mean(axis=0)
+        sd = np.linalg.norm(Xc, axis=0)
+        corr = (Xc.T @ Xc) / np.outer(sd, sd)
+    return OLSFit(theta, cov_conv, cov_col, fitted, res, s2, r2, pse, cond, corr, N, dof)
+
+
+def stack_segments(
+    Xs: Sequence[np.ndarray], zs: Sequence[np.ndarray], intercept: bool = True
+) -> tuple[np.ndarray, np.ndarray, list[slice]]:
+    """Stack several maneuvers into one regression, each with its own bias column.
+
+    Parameters
+    ----------
+    Xs : sequence of arrays, each (N_k, n)
+        Regressors of each segment (without bias columns).
+    zs : sequence of arrays, each (N_k,)
+        Outputs of each segment.
+    intercept : bool
+        Add one bias column per segment (ones on that segment's rows, zeros elsewhere).
+
+    Returns
+    -------
+    X : numpy.ndarray, shape (ΣN_k, n + K)
+        Regressors followed by the K bias columns (when ``intercept``).
+    z : numpy.ndarray
+        Stacked outputs.
+    slices : list of slice
+        Rows of each segment.
+    """
+    if not Xs:
+        raise EstimationError("no segments to fit")
+    n = np.asarray(Xs[0]).shape[1] if np.asarray(Xs[0]).ndim == 2 else 0
+    rows, out_z, slices, start = [], [], [], 0
+    K = len(Xs)
+    for k, (Xk, zk) in enumerate(zip(Xs, zs)):
+        Xk = np.asarray(Xk, dtype=float).reshape(len(zk), n)
+        if intercept:
+            b = np.zeros((len(zk), K))
+            b[:, k] = 1.0
+            Xk = np.hstack([Xk, b])
+        rows.append(Xk)
+        out_z.append(np.asarray(zk, dtype=float))
+        slices.append(slice(start, start + len(zk)))
+        start += len(zk)
+    return np.vstack(rows), np.concatenate(out_z), slices
