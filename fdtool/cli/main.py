@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "info": "fdtool.cli.info:info",
     "compat": "fdtool.cli.compat:compat_cmd",
     "simulate": "fdtool.cli.simulate:simulate_cmd",
+    "maneuvers": "fdtool.cli.maneuvers:maneuvers_cmd",
 }
 
 

@@ -708,8 +708,9 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
     Returns
     -------
     list of Segment
-        ``kind="manual"``, one per range, on the axis whose controls were moved
-        most (SNR of the inputs; longitudinal when no control is logged).
+        ``kind="manual"``, one per range, on the axis of the control with the
+        largest excursion from trim (longitudinal when no control is logged);
+        ``controls`` as in detection (:func:`deliberate_inputs`).
         A range reaching past the flight is clipped with a warning; one wholly
         outside it is a :class:`ConfigError`.
     """
@@ -727,14 +728,13 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
         i1 = int(np.searchsorted(t, b, side="right"))
         if i1 - i0 < 4:
             raise ConfigError(f"segment {a:g}:{b:g} s holds fewer than 4 samples")
-        best, best_snr = LONGITUDINAL, -1.0
-        for spec in AXIS_SPECS:
-            for c in spec.inputs:
-                if view.has(c):
-                    x = view.x(c)
-                    tr = _trim(x, i0, i1, max(3, int(round(view.fs))))
-                    v = math.sqrt(max(float(np.mean((x[i0:i1] - tr) ** 2)) / view.noise(c) ** 2 - 1.0, 0.0))
-                    if v > best_snr:
-                        best, best_snr = spec, v
-        out.append(rate_segment(view, aircraft, best, i0, i1, s, kind="manual"))
+        # the axis whose control made the largest excursion (rad): the SNR would
+        # favour whichever control happens to have the least noise
+        best, kept = LONGITUDINAL, None
+        _, peaks = deliberate_inputs(view, ("de", "da", "dr"), i0, i1, s)
+        if peaks:
+            top = max(peaks, key=lambda c: peaks[c])
+            best = next(sp for sp in AXIS_SPECS if top in sp.inputs)
+            kept = deliberate_inputs(view, best.inputs, i0, i1, s)[0]
+        out.append(rate_segment(view, aircraft, best, i0, i1, s, kind="manual", controls=kept))
     return out

@@ -1,0 +1,65 @@
+"""Reusable command-line options: ``--segment START:END`` (repeatable).
+
+Every command that uses maneuvers (``maneuvers``, ``estimate``, ``compat``,
+``identify``) takes manual segments the same way::
+
+    from .options import segment_option
+
+    @click.command()
+    @segment_option
+    def cmd(segment: tuple[tuple[float, float], ...]) -> None: ...
+
+The option's value is a tuple of ``(start, end)`` pairs in seconds from the
+flight start; an empty tuple when not given (detection then runs).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+import click
+
+from ..errors import ConfigError
+
+
+def parse_segment(text: str) -> tuple[float, float]:
+    """``"START:END"`` (seconds from the flight start) → ``(start, end)``.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the value when it is not two finite numbers with END > START.
+    """
+    a, sep, b = str(text).strip().partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        t0, t1 = float(a), float(b)
+    except ValueError:
+        raise ConfigError(f"segment {text!r} is not START:END in seconds from the flight start (e.g. 12.5:30)") from None
+    if not (math.isfinite(t0) and math.isfinite(t1)):
+        raise ConfigError(f"segment {text!r}: START and END must be finite numbers of seconds")
+    if not t1 > t0:
+        raise ConfigError(f"segment {text!r}: END must be after START")
+    return t0, t1
+
+
+def parse_segments(values: Sequence[str]) -> tuple[tuple[float, float], ...]:
+    """Several ``START:END`` strings → pairs (see :func:`parse_segment`)."""
+    return tuple(parse_segment(v) for v in values)
+
+
+def _callback(ctx: click.Context, param: click.Parameter, value: Sequence[str]) -> tuple[tuple[float, float], ...]:
+    try:
+        return parse_segments(value or ())
+    except ConfigError as e:
+        raise click.BadParameter(str(e), ctx=ctx, param=param) from None
+
+
+def segment_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """Click decorator adding ``--segment START:END`` (repeatable) as ``segment``: tuple of (float, float)."""
+    return click.option(
+        "--segment", "segment", multiple=True, metavar="START:END", callback=_callback,
+        help="Maneuver time range, s from the flight start (repeatable); replaces detection.",
+    )(f)
