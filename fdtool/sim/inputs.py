@@ -819,9 +819,58 @@ def _parse_csv(path: Path, offset: float) -> list[InputEvent]:
         v.setflags(write=False)
         values[name] = v
     t.setflags(write=False)
-    chans = tuple(values)
-    return [InputEvent(chans, "user", float(t[0]), float(t[-1]), axis_of(chans),
-                       {"time": t, "values": values, "source": str(path)})]
+    return _split_user_sequence(t, values, str(path))
+
+
+#: quiet time (all channels exactly zero) that separates two maneuvers of a user sequence, s
+USER_GAP_S = 2.0
+
+
+def _split_user_sequence(t: np.ndarray, values: Mapping[str, np.ndarray], source: str) -> list[InputEvent]:
+    """One ``"user"`` event per maneuver of a user sequence.
+
+    Each channel's activity (samples not exactly zero) is cut into stretches
+    wherever it stays zero for ``USER_GAP_S`` or more; overlapping stretches of
+    different channels form one maneuver, stretches that merely follow each
+    other (the axes of ``fdtool design-input`` taking turns) stay separate.  So
+    the truth file lists each maneuver with its own span, channels and axis.
+    An event keeps its channels' samples from the last zero before to the first
+    zero after its span, which makes the sum of the events' linear
+    interpolations equal to the interpolation of the whole sequence.
+    """
+    names = tuple(values)
+    stretches: list[tuple[int, int, str]] = []
+    for c in names:
+        idx = np.flatnonzero(values[c] != 0.0)
+        if idx.size == 0:
+            continue
+        cut = np.flatnonzero(t[idx[1:]] - t[idx[:-1]] > USER_GAP_S)
+        for i0, i1 in zip(np.r_[idx[0], idx[cut + 1]], np.r_[idx[cut], idx[-1]]):
+            stretches.append((int(i0), int(i1), c))
+    if not stretches:
+        raise ConfigError(f"{source}: the input sequence is zero everywhere")
+    stretches.sort()
+    groups: list[list[Any]] = []
+    for i0, i1, c in stretches:
+        if groups and i0 <= groups[-1][1]:
+            groups[-1][1] = max(groups[-1][1], i1)
+            groups[-1][2].add(c)
+        else:
+            groups.append([i0, i1, {c}])
+    events = []
+    for i0, i1, chan_set in groups:
+        j0, j1 = max(i0 - 1, 0), min(i1 + 1, t.size - 1)
+        chans = tuple(c for c in names if c in chan_set)
+        ts = t[j0:j1 + 1].copy()
+        ts.setflags(write=False)
+        vals = {}
+        for c in chans:
+            v = values[c][j0:j1 + 1].copy()
+            v.setflags(write=False)
+            vals[c] = v
+        events.append(InputEvent(chans, "user", float(ts[0]), float(ts[-1]), axis_of(chans),
+                                 {"time": ts, "values": vals, "source": source}))
+    return events
 
 
 def _parse_toml(path: Path, offset: float) -> list[InputEvent]:
@@ -861,7 +910,8 @@ def parse_input_spec(spec: str) -> list[InputEvent]:
         (times s, amplitudes deg, throttle amplitudes as fractions; ``amp`` a
         ``/``-separated list per channel for multisines), or the path of a CSV
         (``time [s]`` column then canonical control columns with ``name [unit]``
-        headers, rad when no unit is given: a user sequence) or of a TOML file
+        headers, rad when no unit is given: a user sequence, one ``"user"``
+        event per maneuver found in it, see :data:`USER_GAP_S`) or of a TOML file
         with ``[[event]]`` tables (``channels``, ``kind``, ``t_start`` and the
         same keys as the string form).  ``PATH@t0`` shifts a file's events by ``t0`` s.
 

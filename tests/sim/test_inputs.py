@@ -251,6 +251,7 @@ def test_user_csv_sequence(tmp_path):
         ("speed,de\n0,0\n1,1\n", "first column must be the time"),
         ("time [s],de [deg]\n0,0\n1,\n", "missing or non-finite"),
         ("time [s],de [deg]\n0,0\n", "at least 2 rows"),
+        ("time [s],de [deg]\n0,0\n1,0\n", "zero everywhere"),
     ],
 )
 def test_bad_user_csv(tmp_path, text, match):
@@ -287,6 +288,19 @@ def test_design_input_csv_round_trips_through_the_spec_parser(tmp_path):
 def test_design_input_other_kinds_take_turns(kind):
     d = design_input(["de", "dr"], 15.0, 2.0, amplitudes=[1 * DEG, 2 * DEG], kind=kind, dt=0.02)
     assert d.time.size == 2 * 750
+    # the CSV of a design with turns parses into one maneuver per axis
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        csv_path, _ = d.write(Path(tmp) / "turns.csv", plot=False)
+        ev = parse_input_spec(str(csv_path))
+    assert [e.channels for e in ev] == [("de",), ("dr",)]
+    assert [e.axis for e in ev] == ["longitudinal", "lateral"]
+    assert ev[0].t_end <= 15.0 <= ev[1].t_start
+    u = build_inputs(ev, d.time)
+    for a in d.axes:
+        np.testing.assert_allclose(u[a], d.signals[a], atol=1e-12)
     first, second = d.time < 15.0, d.time >= 15.0
     assert np.all(d.signals["de"][second] == 0) and np.all(d.signals["dr"][first] == 0)
     assert np.max(np.abs(d.signals["dr"])) == pytest.approx(2 * DEG, rel=1e-3)
