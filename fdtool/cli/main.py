@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "compat": "fdtool.cli.compat:compat_cmd",
     "simulate": "fdtool.cli.simulate:simulate_cmd",
     "maneuvers": "fdtool.cli.maneuvers:maneuvers_cmd",
+    "estimate": "fdtool.cli.estimate:estimate_cmd",
 }
 
 
