@@ -34,6 +34,10 @@ from ..channels import CANONICAL
 from ..errors import ConfigError, MappingError
 from ..flight import Channel, FlightData, ProcessingStep, interpolate
 
+#: channels measured by each configurable sensor (for its delay)
+_SENSOR_CHANNELS = {"alpha_vane": ("alpha",), "beta_vane": ("beta",), "pitot": ("V",),
+                    "accelerometer": ("ax", "ay", "az"), "gyro": ("p", "q", "r")}
+
 #: control deflections and throttle: no measurement noise on them (seed 000)
 CONTROL_CHANNELS = ("de", "da", "dr", "de_left", "de_right", "da_left", "da_right", "df", "throttle")
 
@@ -68,6 +72,10 @@ class SensorSpec:
         realisations can be made from one simulation seed.
     lever_arms : bool
         Apply the lever-arm effects of the sensor positions in the aircraft config.
+    config_delays : bool
+        Also delay the channels of the sensors whose ``delay_s`` the aircraft
+        config states (alpha_vane → alpha, beta_vane → beta, pitot → V,
+        accelerometer → ax ay az, gyro → p q r), added to ``delays_s``.
     """
 
     noise_level: float = 0.0
@@ -80,6 +88,7 @@ class SensorSpec:
     channels: tuple[str, ...] = ()
     seed_offset: int = 0
     lever_arms: bool = True
+    config_delays: bool = False
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "sensor spec") -> "SensorSpec":
@@ -110,9 +119,9 @@ class SensorSpec:
                 if isinstance(v, bool) or not isinstance(v, int):
                     raise ConfigError(f"{where}: seed_offset must be an integer, got {v!r}")
                 kw[k] = v
-            elif k == "lever_arms":
+            elif k in ("lever_arms", "config_delays"):
                 if not isinstance(v, bool):
-                    raise ConfigError(f"{where}: lever_arms must be true or false, got {v!r}")
+                    raise ConfigError(f"{where}: {k} must be true or false, got {v!r}")
                 kw[k] = v
             else:  # noise_level, rate_hz
                 if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
@@ -133,6 +142,7 @@ class SensorSpec:
             "channels": list(self.channels),
             "seed_offset": int(self.seed_offset),
             "lever_arms": bool(self.lever_arms),
+            "config_delays": bool(self.config_delays),
         }
 
 
@@ -365,6 +375,15 @@ def apply_sensors(
             raise ConfigError(f"sensors: rate_hz {rate:g} gives fewer than 2 samples over {t[-1] - t[0]:g} s")
     dt_out = float((t_out[-1] - t_out[0]) / (t_out.size - 1))
     delays = {k: _finite("delay", k, v, nonneg=True) for k, v in spec.delays_s.items()}
+    if spec.config_delays and aircraft is not None:
+        for sensor, outs in _SENSOR_CHANNELS.items():
+            s_cfg = aircraft.sensors.get(sensor)
+            if s_cfg is None or not s_cfg.delay_s:
+                continue
+            tau_cfg = _finite("delay_s of sensor", sensor, s_cfg.delay_s, nonneg=True)
+            for o in outs:
+                if o in names:
+                    delays[o] = delays.get(o, 0.0) + tau_cfg
     sampled: dict[str, np.ndarray] = {}
     for n in flight.names:
         tau = delays.get(n, 0.0)

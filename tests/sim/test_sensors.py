@@ -258,3 +258,17 @@ def test_spec_from_dict_round_trip_and_errors():
         SensorSpec.from_dict({"biases": 0.1})
     with pytest.raises(ConfigError, match="noise_level must be a number"):
         SensorSpec.from_dict({"noise_level": "high"})
+
+
+def test_config_sensor_delays_are_applied_on_request():
+    f = true_flight(1001)
+    ac = AircraftConfig("test", 20.0, 10.0, 2.0, 1000.0, 1000.0, 2000.0, 2500.0,
+                        sensors={"alpha_vane": Sensor((0.0, 0.0, 0.0), 0.03), "gyro": Sensor((0.0, 0.0, 0.0), 0.01)})
+    off, e_off = apply_sensors(f, SensorSpec(delays_s={"alpha": 0.02}), ac, 0)
+    on, e_on = apply_sensors(f, SensorSpec(delays_s={"alpha": 0.02}, config_delays=True), ac, 0)
+    assert e_off["delays_s"] == {"alpha": 0.02}
+    assert e_on["delays_s"] == pytest.approx({"alpha": 0.05, "p": 0.01, "q": 0.01, "r": 0.01})
+    a = f.values("alpha")
+    np.testing.assert_allclose(on.values("alpha"), np.r_[np.full(5, a[0]), a[:-5]], atol=1e-15)
+    q = f.values("q")
+    np.testing.assert_allclose(on.values("q"), np.r_[q[0], q[:-1]], atol=1e-15)
