@@ -319,7 +319,6 @@ def apply_sensors(
     t = flight.time
     if t.size < 2:
         raise MappingError(f"sensors: flight {flight.flight_id!r} has fewer than 2 samples")
-    dt = flight.dt
     names = set(flight.names)
     level = _finite("noise level", "all", spec.noise_level, nonneg=True)
     if not isinstance(spec.seed_offset, (int, np.integer)) or spec.seed_offset < 0:
