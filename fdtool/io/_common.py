@@ -156,10 +156,18 @@ def build_flight(
     raw = [r for r in raw]
     firsts = [r.time[0] for r in raw if r.time.size]
     chans = []
+    # channels of one topic share one time array: convert it once and share the (read-only)
+    # result, so that Channel does not copy it per channel
+    shared: dict[int, np.ndarray] = {}
     if time_unit == "ns":
         t0 = int(min(int(x) for x in firsts)) if firsts else 0
         for r in raw:
-            t = (np.asarray(r.time, dtype=np.int64) - np.int64(t0)).astype(np.float64) * 1e-9
+            t = shared.get(id(r.time))
+            if t is None:
+                t = (np.asarray(r.time, dtype=np.int64) - np.int64(t0)).astype(np.float64)
+                t *= 1e-9
+                t.setflags(write=False)
+                shared[id(r.time)] = t
             chans.append(Channel(r.name, t, np.asarray(r.values, dtype=np.float64), r.unit, meta=r.meta))
         t0_ns = t0 if (epoch and firsts) else None
     elif time_unit == "s":

@@ -39,6 +39,7 @@ and values.
 
 from __future__ import annotations
 
+import gc
 import json
 import mmap
 import re
@@ -118,7 +119,10 @@ def _flatten_value(v: Any, path: str, out: dict[str, Any]) -> None:
     elif hasattr(v, "DESCRIPTOR") and hasattr(v.DESCRIPTOR, "fields"):  # protobuf message
         for fd in v.DESCRIPTOR.fields:
             x = getattr(v, fd.name)
-            if fd.label == 3:  # repeated
+            rep = getattr(fd, "is_repeated", None)  # protobuf >= 6; older versions have 'label'
+            if rep is None:
+                rep = getattr(fd, "label", 0) == 3
+            if rep:
                 x = list(x)
             _flatten_value(x, f"{path}.{fd.name}" if path else fd.name, out)
     elif hasattr(v, "__slots__"):  # mcap_ros2 dynamic message
@@ -185,8 +189,7 @@ def _columnise_dicts(objs: Sequence[dict], first: dict[str, Any]) -> tuple[dict[
     except (KeyError, IndexError, TypeError, ValueError):
         return None
     # a later message with *more* fields would be missed: check the key count of the top level
-    k0 = len(objs[0])
-    if any(len(o) != k0 for o in objs):
+    if len(set(map(len, objs))) != 1:
         return None
     return cols, text
 
@@ -327,23 +330,33 @@ def _decode_cdr_fixed(col: _Collected, schema: Any, where: str) -> tuple[dict[st
 
     if not col.rows or schema is None or schema.encoding != "ros2msg":
         return None
-    rows = col.rows[0] if len(col.rows) == 1 else np.concatenate(col.rows)
+    first = col.rows[0][0].tobytes()
     try:
         types = parse_msgdef(schema.name, schema.data.decode("utf-8"))
         main = next(iter(types))
-        dt, numeric, checks, strings = build_layout(types, main, rows[0].tobytes())
+        dt, numeric, checks, strings = build_layout(types, main, first)
     except (NotFixed, UnicodeDecodeError, StopIteration):
         return None
-    rec = np.ascontiguousarray(rows).view(dt).ravel()
-    for c in checks:
-        if not np.all(rec[c] == rec[c][0]):
-            return None
-    if not np.all(np.ascontiguousarray(rows[:, :2]) == rows[0, :2]):
-        return None  # mixed encapsulation
-    cols = {p: rec[p].astype(np.float64) for p in numeric}
+    ref = np.frombuffer(first, dtype=dt)[0]
+    n = sum(part.shape[0] for part in col.rows)
+    cols = {p: np.empty(n, dtype=np.float64) for p in numeric}
+    # chunk by chunk (~1 MB each): the strided field reads stay in cache, unlike one pass
+    # per field over the whole topic
+    a = 0
+    for part in col.rows:
+        rec = np.ascontiguousarray(part).view(dt).ravel()
+        for c in checks:
+            if not np.all(rec[c] == ref[c]):
+                return None  # a string or sequence of another length: the layout does not hold
+        if not np.all(part[:, :2] == part[0, :2]):
+            return None  # mixed encapsulation
+        b = a + rec.size
+        for p in numeric:
+            cols[p][a:b] = rec[p]
+        a = b
     text = {}
     for s in strings:
-        text[s] = rec[s][0].rstrip(b"\0").decode("utf-8", "replace") if s in dt.names else ""
+        text[s] = ref[s].rstrip(b"\0").decode("utf-8", "replace") if s in dt.names else ""
     stamp = header_stamp_fields(types, main)
     return cols, text, stamp
 
@@ -368,11 +381,18 @@ def _channel_columns(col: _Collected, schema: Any, channel: Any, where: str) -> 
     enc = channel.message_encoding
     if enc == "json":
         data = b"[" + b",".join(p for p in col.json_parts if p) + b"]"
+        # hundreds of thousands of small dicts trigger the cyclic GC over and over (they hold
+        # no cycles): pausing it halves the time of a large topic
+        was_enabled = gc.isenabled()
+        gc.disable()
         try:
             objs = _json_loads()(data)
+            cols, text = _columnise(objs)
         except ValueError as e:
             raise ReaderError(f"{where}: topic {channel.topic!r} holds invalid JSON ({e})") from None
-        cols, text = _columnise(objs)
+        finally:
+            if was_enabled:
+                gc.enable()
         return cols, text, "columnar-json"
     if enc == "cdr":
         fixed = _decode_cdr_fixed(col, schema, where)

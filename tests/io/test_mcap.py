@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import warnings
 
 import numpy as np
@@ -143,7 +144,7 @@ def test_topics_filter(tmp_path):
         read(path, topics=["/nope"])
 
 
-def test_unsupported_encoding_warns_and_protobuf_names_extra(tmp_path):
+def test_unsupported_encoding_warns(tmp_path):
     from mcap.writer import Writer
 
     path = tmp_path / "enc.mcap"
@@ -160,19 +161,6 @@ def test_unsupported_encoding_warns_and_protobuf_names_extra(tmp_path):
     with pytest.warns(DataQualityWarning, match="'/x'.*'cbor' not supported"):
         f = read(path)
     assert f.names == ["/j/a"]
-    try:
-        import mcap_protobuf  # noqa: F401
-    except ImportError:
-        path2 = tmp_path / "pb.mcap"
-        with open(path2, "wb") as fh:
-            w = Writer(fh)
-            w.start()
-            sid = w.register_schema("pkg.Msg", "protobuf", b"\x00")
-            cp = w.register_channel("/pb", "protobuf", sid)
-            w.add_message(cp, log_time=1, publish_time=1, data=b"\x08\x01")
-            w.finish()
-        with pytest.raises(ReaderError, match=r"'protobuf' extra"):
-            read(path2)
 
 
 def test_json_fields_that_come_and_go(tmp_path):
@@ -194,3 +182,66 @@ def test_json_fields_that_come_and_go(tmp_path):
     np.testing.assert_array_equal(f["/s/c"].values, [0, 20, 40, 60, 80])
     np.testing.assert_allclose(f["/s/c"].time, [0, 0.2, 0.4, 0.6, 0.8])
     assert "/s/b" not in f  # null everywhere: no samples
+
+
+def _pb_imu_class():
+    """A protobuf message type built at run time: Imu {Timestamp timestamp; Vec3 gyro; repeated double v}."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, timestamp_pb2
+
+    pool = descriptor_pool.DescriptorPool()
+    ts = descriptor_pb2.FileDescriptorProto()
+    timestamp_pb2.DESCRIPTOR.CopyToProto(ts)
+    pool.Add(ts)
+    fdp = descriptor_pb2.FileDescriptorProto(name="fdtest.proto", package="fdtest",
+                                             dependency=["google/protobuf/timestamp.proto"], syntax="proto3")
+    vec = fdp.message_type.add(name="Vec3")
+    for i, n in enumerate("xyz"):
+        vec.field.add(name=n, number=i + 1, type=descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE)
+    imu = fdp.message_type.add(name="Imu")
+    imu.field.add(name="timestamp", number=1, type=descriptor_pb2.FieldDescriptorProto.TYPE_MESSAGE,
+                  type_name=".google.protobuf.Timestamp")
+    imu.field.add(name="gyro", number=2, type=descriptor_pb2.FieldDescriptorProto.TYPE_MESSAGE, type_name=".fdtest.Vec3")
+    imu.field.add(name="v", number=3, type=descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE,
+                  label=descriptor_pb2.FieldDescriptorProto.LABEL_REPEATED)
+    pool.Add(fdp)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName("fdtest.Imu"))
+
+
+def test_protobuf_messages(tmp_path):
+    pytest.importorskip("mcap_protobuf")
+    from mcap_protobuf.writer import Writer
+
+    Imu = _pb_imu_class()
+    path = tmp_path / "pb.mcap"
+    with open(path, "wb") as fh, Writer(fh) as w:
+        for i in range(30):
+            m = Imu()
+            m.timestamp.seconds = 100 + i // 10
+            m.timestamp.nanos = (i % 10) * 100_000_000 + 5_000
+            m.gyro.x, m.gyro.y, m.gyro.z = 0.1 * i, -0.2 * i, 1.0
+            m.v.extend([float(i), 2.0 * i])
+            t = 10**9 * 100 + i * 10**8
+            w.write_message("/pb/imu", m, log_time=t, publish_time=t)
+    f = read(path)
+    assert f.meta["mcap"]["topics"]["/pb/imu"]["decode"] == "decoded-protobuf"
+    np.testing.assert_allclose(f["/pb/imu/gyro.y"].values, -0.2 * np.arange(30))
+    np.testing.assert_array_equal(f["/pb/imu/v[1]"].values, 2.0 * np.arange(30))
+    # the message's own timestamp is the time base; the log time is kept
+    assert f["/pb/imu/gyro.x"].meta["time_source"] == "header"
+    np.testing.assert_allclose(f["/pb/imu/log_time"].time - f["/pb/imu/log_time"].values, 5e-6, atol=1e-9)
+
+
+def test_protobuf_without_the_extra_names_it(tmp_path, monkeypatch):
+    from mcap.writer import Writer
+
+    path = tmp_path / "pb.mcap"
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        sid = w.register_schema("pkg.Msg", "protobuf", b"\x00")
+        cp = w.register_channel("/pb", "protobuf", sid)
+        w.add_message(cp, log_time=1, publish_time=1, data=b"\x08\x01")
+        w.finish()
+    monkeypatch.setitem(sys.modules, "mcap_protobuf.decoder", None)  # as if the extra were not installed
+    with pytest.raises(ReaderError, match=r"'protobuf' extra: pip install 'fdtool\[protobuf\]'"):
+        read(path)
