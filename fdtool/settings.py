@@ -68,7 +68,9 @@ class CompatSettings:
     max_iter : int
         Iteration limit of the Gauss–Newton / Levenberg–Marquardt search.
     tol : float
-        Relative change of the cost that ends the search.
+        Change of log det R (the relative change of the maximum-likelihood cost) below
+        which the search ends, together with steps below 0.25 σ and changes of R below 5 %
+        (Klein & Morelli 2006 §6.2); steps below 0.01 σ always end it.
     wind : bool
         Estimate a constant wind.
     delays : bool
@@ -84,7 +86,7 @@ class CompatSettings:
     estimate: tuple[str, ...] = ()
     apply: bool = True
     max_iter: int = 50
-    tol: float = 1e-8
+    tol: float = 1e-3
     wind: bool = False
     delays: bool = False
     confidence: float = 0.95

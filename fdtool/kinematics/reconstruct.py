@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from ..aircraft import AircraftConfig
-from ..errors import ConfigError, ConvergenceWarning, EstimationError, IdentifiabilityWarning
+from ..errors import ConfigError, ConvergenceWarning, DataQualityWarning, EstimationError, IdentifiabilityWarning
 from ..flight import FlightData, ProcessingStep
 from ..settings import CompatSettings
 from . import equations as eq
@@ -52,6 +52,8 @@ _STATE_UNIT = {"u": "m/s", "v": "m/s", "w": "m/s", "phi": "rad", "theta": "rad",
 _OUT_UNIT = {"V": "m/s", "alpha": "rad", "beta": "rad", "phi": "rad", "theta": "rad", "psi": "rad", "h": "m",
              "vn": "m/s", "ve": "m/s", "vd": "m/s"}
 _DEG = math.pi / 180.0
+#: smallest noise standard deviation assumed for an output, by unit (SI)
+_R_FLOOR = {"m/s": 0.01, "rad": 0.001 * _DEG, "m": 0.01}
 
 
 @dataclass(frozen=True)
@@ -356,16 +358,33 @@ def _choose_outputs(flight: FlightData) -> tuple[list[str], str]:
     return outs, mode
 
 
-def _default_set(outputs: list[str], mode: str, settings: CompatSettings) -> list[str]:
+#: smallest excursion (5th to 95th percentile, SI) for which a scale factor is part of the default set
+SCALE_MIN_RANGE = {"alpha": 2.0 * _DEG, "beta": 2.0 * _DEG, "phi": 5.0 * _DEG, "theta": 3.0 * _DEG}
+
+
+def _default_set(outputs: list[str], mode: str, settings: CompatSettings, flight: FlightData,
+                 skipped: list[tuple[str, str]]) -> list[str]:
     names = [f"{c}_bias" for c in INPUTS]
     if "V" in outputs:
         names += ["V_bias"]
-    if "alpha" in outputs:
-        names += ["alpha_scale", "alpha_bias"]
-    if "beta" in outputs:
-        names += ["beta_scale", "beta_bias"]
+
+    def excited(c: str) -> bool:
+        # a scale factor is told apart from a bias and the initial state only by the signal's
+        # excursions; without them it is nearly confounded and its estimate is meaningless
+        x = flight.values(c)
+        x = x[np.isfinite(x)]
+        rng = float(np.percentile(x, 95) - np.percentile(x, 5)) if x.size else 0.0
+        if rng < SCALE_MIN_RANGE[c]:
+            skipped.append((f"{c}_scale", f"{c} varies by {np.degrees(rng):.2g} deg (5-95 %), less than "
+                                          f"{np.degrees(SCALE_MIN_RANGE[c]):.2g} deg needed for a scale factor"))
+            return False
+        return True
+
+    for c in ("alpha", "beta"):
+        if c in outputs:
+            names += ([f"{c}_scale"] if excited(c) else []) + [f"{c}_bias"]
     # attitude biases are confounded with the initial attitude; scale factors are not (SIDPAC's choice)
-    names += [f"{c}_scale" for c in ("phi", "theta") if c in outputs]
+    names += [f"{c}_scale" for c in ("phi", "theta") if c in outputs and excited(c)]
     if settings.delays:
         names += [f"{c}_delay" for c in AIR if c in outputs]
     if settings.wind and mode == "air data" and all(c in outputs for c in VEL):
@@ -374,7 +393,7 @@ def _default_set(outputs: list[str], mode: str, settings: CompatSettings) -> lis
 
 
 def _requested(outputs: list[str], mode: str, settings: CompatSettings,
-               skipped: list[tuple[str, str]]) -> list[str]:
+               skipped: list[tuple[str, str]], flight: FlightData) -> list[str]:
     if settings.estimate:
         wanted = list(dict.fromkeys(settings.estimate))
         for n in wanted:
@@ -384,7 +403,7 @@ def _requested(outputs: list[str], mode: str, settings: CompatSettings,
         if settings.wind:
             wanted += [w for w in ("wind_n", "wind_e", "wind_d") if w not in wanted]
     else:
-        wanted = _default_set(outputs, mode, settings)
+        wanted = _default_set(outputs, mode, settings, flight, skipped)
         # say what the defaults could not include
         for c in AIR + ("phi", "theta"):
             if c not in outputs:
@@ -509,6 +528,17 @@ def reconstruct(
     if mode == "inertial":
         skipped.append(("air-data calibration (V, alpha, beta scale/bias)",
                         "no air-data channels; V, alpha, beta reconstructed from inertial velocity and wind"))
+    for c in outputs:
+        x = flight.values(c)
+        x = x[np.isfinite(x)]
+        held = float(np.mean(np.diff(x) == 0.0)) if x.size > 2 else 0.0
+        if held > 0.5:
+            # a channel logged slower than the analysis rate (or frozen) is sample-and-hold
+            # stairs after resampling: its residuals are coloured and its weight small
+            msg = (f"compat: channel {c!r} of flight {flight.flight_id!r} repeats the previous sample "
+                   f"{100 * held:.0f} % of the time (logged slower than {1 / flight.dt:.3g} Hz, or frozen)")
+            warnings.warn(msg, DataQualityWarning, stacklevel=2)
+            caught.append(msg)
     segs = _segments(flight, segments)
     V_ref = float(np.nanmedian(flight.values("V"))) if "V" in flight else 50.0
     if aircraft is not None:
@@ -519,7 +549,7 @@ def reconstruct(
     else:
         skipped.append(("sensor lever arms", "no aircraft config; all sensors taken at the CG"))
 
-    wanted = _requested(outputs, mode, settings, skipped)
+    wanted = _requested(outputs, mode, settings, skipped, flight)
     params = [_spec(n, V_ref) for n in wanted]
     x0_guess = []
     for s, (i0, i1, _, _) in enumerate(segs):
@@ -655,10 +685,14 @@ def _fit(model: _Model, th: np.ndarray, free: list[int], mask: list[np.ndarray],
     Y, S = model.jacobian(th, free)
     E = model.residuals(Y)
 
+    floor = np.array([_R_FLOOR[_OUT_UNIT[c]] for c in model.outputs]) ** 2
+
     def rhat(E: list[np.ndarray]) -> np.ndarray:
         num = sum(np.sum(np.where(mk, e, 0.0) ** 2, axis=0) for e, mk in zip(E, mask))
         den = sum(mk.sum(axis=0) for mk in mask)
-        return np.maximum(num / np.maximum(den, 1), 1e-30)
+        # a floor at the resolution of flight instrumentation: smoothed or derived channels can
+        # be fitted almost exactly, and an R near zero would let one output dominate the fit
+        return np.maximum(num / np.maximum(den, 1), floor)
 
     def cost(E: list[np.ndarray], rinv: np.ndarray) -> float:
         return float(sum(np.sum(np.where(mk, e, 0.0) ** 2 * rinv[None, :]) for e, mk in zip(E, mask)))
@@ -709,11 +743,16 @@ def _fit(model: _Model, th: np.ndarray, free: list[int], mask: list[np.ndarray],
             step_ratio = float("inf")
         Y, S = model.jacobian(th, free)
         E = model.residuals(Y)
+        R_old = R
         R = rhat(E)
         ml = float(np.sum(np.log(R)))
-        rel = abs(ml - ml_prev) / max(abs(ml_prev), 1.0)
+        # Δ log det R is the relative change of the maximum-likelihood cost det R
+        rel = abs(ml - ml_prev)
         ml_prev = ml
-        if step_ratio < 1e-3 or (rel < settings.tol and step_ratio < 0.1):
+        dR = float(np.max(np.abs(R / R_old - 1.0)))
+        # Klein & Morelli (2006) §6.2 / SIDPAC oe: small cost change, small R change, small steps;
+        # a step far below the standard errors changes nothing that matters statistically
+        if step_ratio < 1e-2 or (rel < settings.tol and dR < 0.05 and step_ratio < 0.25):
             converged = True
             break
     if not converged:
