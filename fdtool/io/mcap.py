@@ -628,7 +628,21 @@ def _topic_channels(ch: Any, cols: dict[str, np.ndarray], text: dict[str, str], 
     if stamp is not None:
         st, (sp, np_) = stamp
         cols = {k: v for k, v in cols.items() if k not in (sp, np_)}
-        if time_source == "header" and np.any(st != 0):
+        use = time_source == "header"
+        if use and not np.all(st != 0):
+            # unset stamps (0) in some messages: the header clock cannot be the time base
+            if np.any(st != 0):
+                warnings.warn(f"{where}: topic {topic!r}: {int(np.count_nonzero(st == 0))} of {st.size} messages "
+                              f"have no header stamp; using the log time", DataQualityWarning, stacklevel=4)
+            use = False
+        if use and st.size and abs(float(np.median(st - log_ns))) > 60e9:
+            # a sensor or simulation clock unrelated to the recorder's: mixing it with other
+            # topics' log times would misalign them, so the log time is the time base
+            warnings.warn(f"{where}: topic {topic!r}: header stamps differ from the log time by "
+                          f"{float(np.median(st - log_ns)) * 1e-9:.3g} s (another clock); using the log time",
+                          DataQualityWarning, stacklevel=4)
+            use = False
+        if use:
             t, source = st, "header"
             extra["log_time"] = log_ns
         else:

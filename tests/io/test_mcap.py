@@ -97,7 +97,7 @@ def test_variable_layout_falls_back_to_decoder(tmp_path):
     with open(path, "wb") as fh, Writer(fh) as w:
         schema = w.register_msgdef("sensor_msgs/msg/Imu", IMU_MSGDEF)
         for i in range(50):
-            w.write_message("/imu", schema, _imu_msg(i, "a" * (1 + i % 3)), log_time=10**9 + i * 10**7,
+            w.write_message("/imu", schema, _imu_msg(i, "a" * (1 + i % 3)), log_time=1000 * 10**9 + i * 10**7,
                             publish_time=10**9 + i * 10**7)
     f = read(path)
     assert f.meta["mcap"]["topics"]["/imu"]["decode"] == "decoded-cdr"
@@ -245,3 +245,32 @@ def test_protobuf_without_the_extra_names_it(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "mcap_protobuf.decoder", None)  # as if the extra were not installed
     with pytest.raises(ReaderError, match=r"'protobuf' extra: pip install 'fdtool\[protobuf\]'"):
         read(path)
+
+
+@pytest.mark.parametrize("offset_ns, expect", [(250_000, "header"), (3600 * 10**9, "log")])
+def test_header_clock_far_from_log_time_is_not_used(tmp_path, offset_ns, expect):
+    path, truth = makers.make_ros2_mcap(tmp_path / "imu.mcap", n=100, stamp_offset_ns=offset_ns)
+    if expect == "log":
+        with pytest.warns(DataQualityWarning, match="another clock"):
+            f = read(path)
+    else:
+        f = read(path)
+    assert f["/imu/data/angular_velocity.x"].meta["time_source"] == expect
+    # either way the IMU and the JSON topic stay aligned (both start within 10 ms of t = 0)
+    assert f["/imu/data/angular_velocity.x"].time[0] < 0.01 and f["/air/V"].time[0] < 0.01
+
+
+def test_unset_header_stamps_fall_back_to_log_time(tmp_path):
+    from mcap_ros2.writer import Writer
+
+    path = tmp_path / "zero.mcap"
+    with open(path, "wb") as fh, Writer(fh) as w:
+        schema = w.register_msgdef("sensor_msgs/msg/Imu", IMU_MSGDEF)
+        for i in range(20):
+            m = _imu_msg(i, "imu")
+            if i < 3:
+                m["header"]["stamp"] = {"sec": 0, "nanosec": 0}
+            w.write_message("/imu", schema, m, log_time=10**18 + i * 10**7, publish_time=0)
+    with pytest.warns(DataQualityWarning, match="3 of 20 messages have no header stamp"):
+        f = read(path)
+    np.testing.assert_allclose(f["/imu/angular_velocity.x"].time, np.arange(20) * 0.01, atol=1e-12)
