@@ -36,6 +36,7 @@ Two conventions are offered because seed 000 mixes two frames for one term:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -368,6 +369,36 @@ def dimensional_derivatives(
         N = qS * b * a[f"Cn_{x}"] * k / Izz
         out[f"L_{x}"] = (L + A1 * N) / den_l
         out[f"N_{x}"] = (N + B1 * L) / den_l
+    return {k: float(v) for k, v in out.items()}
+
+
+def body_axis_derivatives(aero: Mapping[str, float], alpha0_rad: float, CL1: float, CD1: float) -> dict[str, float]:
+    """Body-axis force derivatives CX_*, CZ_* at trim, implied by the lift/drag model.
+
+    CX = −CD cos α + CL sin α and CZ = −CD sin α − CL cos α (aerodynamic force only,
+    thrust excluded), differentiated at α₀ with the trim CL1, CD1 (no intercepts: they
+    depend on the trim deflections and are per-maneuver biases in a fit).  Equation-error
+    fits of the measured CX, CZ should recover these (``CZ_alpha`` includes the
+    rotation of lift and drag with α: −CL_α cos α₀ − CD_α sin α₀ + CL1 sin α₀ − CD1 cos α₀).
+
+    Parameters
+    ----------
+    aero : mapping
+        Nondimensional derivatives (fdtool names).
+    alpha0_rad : float
+        Trim angle of attack, rad.
+    CL1, CD1 : float
+        Trim lift and drag coefficients.
+    """
+    ca, sa = math.cos(alpha0_rad), math.sin(alpha0_rad)
+    out = {
+        "CX_alpha": -aero["CD_alpha"] * ca + CD1 * sa + aero["CL_alpha"] * sa + CL1 * ca,
+        "CZ_alpha": -aero["CD_alpha"] * sa - CD1 * ca - aero["CL_alpha"] * ca + CL1 * sa,
+    }
+    for x in ("q", "alphadot", "u", "de", "de_left", "de_right"):
+        cl, cd = aero.get(f"CL_{x}", 0.0), aero.get(f"CD_{x}", 0.0)
+        out[f"CX_{x}"] = -cd * ca + cl * sa
+        out[f"CZ_{x}"] = -cd * sa - cl * ca
     return {k: float(v) for k, v in out.items()}
 
 

@@ -28,6 +28,7 @@ from .failures import SurfaceFailure, apply_to_controls, failed_derivatives, par
 from .models import (
     INPUTS,
     aero_derivatives,
+    body_axis_derivatives,
     dimensional_derivatives,
     flight_condition,
     has_longitudinal_aero,
@@ -245,6 +246,7 @@ def simulate_flight(
                 k0 = int(np.searchsorted(t_int, f.t_s - 1e-12))
                 entry["stuck_position_rad"] = {s: float(actual[s][min(k0, t_int.size - 1)]) for s in f.sides}
             entry["derivatives_post"] = {kk: float(v) for kk, v in post.items()}
+            entry["derivatives_body_post"] = body_axis_derivatives(post, tr.alpha_rad, tr.CL, tr.CD)
             entry["dimensional_post"] = dimensional_derivatives(ac, trim=tr.as_trim_point(), aero=post)
             failure_truth.append(entry)
 
@@ -290,6 +292,7 @@ def simulate_flight(
     # -- truth ----------------------------------------------------------------
     if lon:
         derivs = {kk: float(v) for kk, v in nominal.items()}
+        derivs_body = body_axis_derivatives(nominal, tr.alpha_rad, tr.CL, tr.CD)
         dim = dimensional_derivatives(ac, trim=tr.as_trim_point())
     else:
         A4, B4, names = lat_ss
@@ -297,6 +300,7 @@ def simulate_flight(
         from .linear import lateral_coefficients
 
         dim = lateral_coefficients(A4, B4, names, cond.V_mps)
+        derivs_body = {}
     truth: dict[str, Any] = {
         "fdtool_version": __version__,
         "seed": int(seed),
@@ -307,6 +311,7 @@ def simulate_flight(
         "internal_rate_hz": 1.0 / dt_int,
         "flight_condition": {**cond.to_dict(), **({"trim": tr.to_dict()} if tr is not None else {})},
         "derivatives": derivs,
+        "derivatives_body": derivs_body,
         "dimensional": dim,
         "dimensional_states": {"longitudinal": ["alpha", "V", "q", "theta"], "lateral": ["beta", "p", "r", "phi"],
                                "units": "SI: rad, m/s, rad/s; rates p q r body axes"},

@@ -148,3 +148,24 @@ def test_unknown_convention() -> None:
     with pytest.raises(ConfigError, match="convention"):
         dimensional_derivatives(reference_config("f4"), convention="roskam")
     assert math.isfinite(dimensional_derivatives(reference_config("aerosonde"))["M_q"])
+
+
+def test_body_axis_derivatives_are_recovered_from_noise_free_data() -> None:
+    """OLS on the simulated CZ, CX (true states) recovers the body-axis truth of the truth file."""
+    from fdtool.sim.simulate import simulate_flight
+
+    ac = reference_config("f4")
+    r = simulate_flight(ac, "de:doublet@1,width=1,amp=0.5;de:3211@6,dt=0.5,amp=0.5", 14.0, fidelity="linear")
+    f, body = r.true_flight, r.truth["derivatives_body"]
+    V = f.values("V")
+    qS = f.values("qbar") * ac.wing_area_m2
+    # the linear model's aerodynamics use the trim density: undo the altitude density change in qbar
+    qS = qS * (ac.flight_condition["rho_kgm3"] / f.values("rho"))
+    cz = f.values("az") * ac.mass_kg / qS
+    al = f.values("alpha")
+    X = np.column_stack([al, f.values("q") * ac.chord_m / (2 * V), f.values("de"), np.ones_like(al)])
+    theta = np.linalg.lstsq(X, cz, rcond=None)[0]
+    assert theta[0] == pytest.approx(body["CZ_alpha"], rel=0.01)
+    assert theta[2] == pytest.approx(body["CZ_de"], rel=0.02)
+    # α̇ ≈ q + Z_alpha α in the short period: CZ_q absorbs CZ_alphadot
+    assert theta[1] == pytest.approx(body["CZ_q"] + body["CZ_alphadot"], rel=0.1)

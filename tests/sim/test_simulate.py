@@ -177,3 +177,37 @@ def test_cli_bad_input_one_line_exit_2(extra, match, tmp_path) -> None:
 def test_cli_unknown_suffix_needs_format(tmp_path) -> None:
     r = _run([*CLI, "-o", "f.log"], tmp_path)
     assert r.returncode == 2 and "--format" in r.stderr
+
+
+SAMPLES = ("f4_doublets.mcap", "f4_failure.mcap", "uav_multisine.parquet", "b747_lateral.csv")
+
+
+def test_sample_flights_exist_small_and_consistent_with_their_truth(repo_dir) -> None:
+    d = repo_dir / "sample_data"
+    total = 0
+    for name in SAMPLES:
+        truth_path = d / f"{name}.truth.json"
+        total += (d / name).stat().st_size + truth_path.stat().st_size
+        truth = json.loads(truth_path.read_text())
+        f = fdtool.read(d / name)
+        # fdtool.io's CSV reader currently takes the dimensionless unit in "mach [1]" for an
+        # array index and keeps it in the name (reported to the I/O owner); accept both spellings
+        names = [n[:-4] if n.endswith(" [1]") else n for n in f.names]
+        assert sorted(names) == sorted(truth["channels"]), name
+        assert all(n in CANONICAL for n in names)
+        assert truth["maneuvers"], name
+        assert (repo_dir / "configs" / truth["aircraft"]["config"]).exists()
+    assert total <= 5 * 1024 * 1024
+    fail = json.loads((d / "f4_failure.mcap.truth.json").read_text())["failures"][0]
+    assert fail["surface"] == "de_left" and fail["effectiveness_loss"] == pytest.approx(0.667)
+    kinds = {(m["axis"], m["kind"]) for m in json.loads((d / "f4_doublets.mcap.truth.json").read_text())["maneuvers"]}
+    assert kinds == {("longitudinal", "doublet"), ("longitudinal", "3-2-1-1"), ("lateral", "doublet")}
+
+
+def test_sample_script_regenerates_the_same_bytes(repo_dir, tmp_path) -> None:
+    """The linear B-747 flight is cheap to remake: the script is deterministic."""
+    r = subprocess.run([sys.executable, str(repo_dir / "scripts" / "make_sample_data.py"), "b747_lateral",
+                        "--out", str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("b747_lateral.csv", "b747_lateral.csv.truth.json"):
+        assert (tmp_path / name).read_bytes() == (repo_dir / "sample_data" / name).read_bytes(), name
