@@ -196,6 +196,9 @@ def build_flight(
         "flight_id": flight_id or p.name.split(".")[0],
         fmt: dict(extras or {}),
     }
+    # the log's own clock at t = 0, so that raw integer stamps can be recovered:
+    # raw_ns = clock_t0_ns + round(t * 1e9)
+    meta[fmt]["clock_t0_ns"] = (t0 if time_unit == "ns" else int(round(t0f * 1e9))) if firsts else None
     step = ProcessingStep("read", {"format": fmt, "path": str(p), "sha256": sha256,
                                    "options": {k: _jsonable(v) for k, v in (options or {}).items()}})
     return FlightData(chans, meta, (step,))

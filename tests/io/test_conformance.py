@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
+
+from fdtool.io import read
 
 from . import makers
 from .conformance import check_reader
@@ -30,3 +33,22 @@ def _path(kind, tmp_path):
 def test_conformance(kind, tmp_path):
     path, fmt = _path(kind, tmp_path)
     check_reader(path, fmt)
+
+
+@pytest.mark.parametrize("kind, suffix", [("mcap-json", ".dat"), ("parquet", ".data"), ("ulog", ".log"),
+                                          ("dataflash", ".raw"), ("csv", ".log")])
+def test_format_from_magic_bytes(kind, suffix, tmp_path):
+    path, fmt = _path(kind, tmp_path)
+    other = path.with_suffix(suffix)
+    other.write_bytes(path.read_bytes())
+    f = read(other)
+    assert f.meta["format"] == fmt
+    assert f.names == read(path).names
+
+
+def test_raw_clock_recoverable(tmp_path):
+    path, tr = _path("ulog", tmp_path)
+    f = read(path)
+    t = f["vehicle_attitude/rollspeed"].time
+    raw_us = (f.meta["ulog"]["clock_t0_ns"] + np.round(t * 1e9).astype(np.int64)) // 1000
+    np.testing.assert_array_equal(raw_us, makers.make_ulog(tmp_path / "again.ulg")[1]["t_att_us"])
