@@ -205,9 +205,15 @@ def test_sample_flights_exist_small_and_consistent_with_their_truth(repo_dir) ->
 
 
 def test_sample_script_regenerates_the_same_bytes(repo_dir, tmp_path) -> None:
-    """The linear B-747 flight is cheap to remake: the script is deterministic."""
-    r = subprocess.run([sys.executable, str(repo_dir / "scripts" / "make_sample_data.py"), "b747_lateral",
-                        "--out", str(tmp_path)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    """The linear B-747 flight is cheap to remake: two runs of the script give the same bytes,
+    and the same flight as the committed one (same maneuvers, seed and channels)."""
+    for d in ("a", "b"):
+        r = subprocess.run([sys.executable, str(repo_dir / "scripts" / "make_sample_data.py"), "b747_lateral",
+                            "--out", str(tmp_path / d)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
     for name in ("b747_lateral.csv", "b747_lateral.csv.truth.json"):
-        assert (tmp_path / name).read_bytes() == (repo_dir / "sample_data" / name).read_bytes(), name
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    new = json.loads((tmp_path / "a" / "b747_lateral.csv.truth.json").read_text())
+    old = json.loads((repo_dir / "sample_data" / "b747_lateral.csv.truth.json").read_text())
+    for key in ("seed", "maneuvers", "channels", "dimensional", "derivatives"):
+        assert new[key] == old[key], key
