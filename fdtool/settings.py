@@ -119,7 +119,8 @@ class ManeuverSettings:
     band_hz : tuple of float
         Band around the aircraft's modes, Hz.  Default (0.1, 3.0).
     min_duration_s : float
-        Shortest maneuver kept, s.  Default 2.0.
+        Shortest maneuver (control activity plus ``pad_s``) kept, s.  Default 0.5:
+        a small aircraft's doublet lasts one second.
     merge_gap_s : float
         Passing windows, and control activity, closer than this are merged, s.
         Default 1.0.
@@ -161,7 +162,7 @@ class ManeuverSettings:
     corr_threshold: float = 0.9
     power_threshold: float = 0.5
     band_hz: tuple[float, float] = (0.1, 3.0)
-    min_duration_s: float = 2.0
+    min_duration_s: float = 0.5
     merge_gap_s: float = 1.0
     segments: tuple[tuple[float, float], ...] = ()
     corr_rate_max: float = 1.0

@@ -610,6 +610,13 @@ def _activity_clusters(view: _FlightView, inputs: Sequence[str], i0: int, i1: in
             out[-1][1] = b
         else:
             out.append([a, b])
+    # a cluster much smaller than the span's main input is a correction before
+    # or after it (same rule as between controls: deliberate_inputs)
+    exc = _excursions(view, inputs, i0, i1)
+    if out and exc:
+        peak = [max(float(d[a:b].max()) for d in exc.values()) for a, b in out]
+        floor = max(math.radians(s.min_input_deg), s.incidental_ratio * max(peak))
+        out = [ab for ab, pk in zip(out, peak) if pk >= floor]
     return [(i0 + a, i0 + b) for a, b in out]
 
 
@@ -671,7 +678,9 @@ def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: Maneuve
                 a2, b2 = max(0, a - pre), min(view.t.size, b + pre)
                 if (b2 - a2) / view.fs < s.min_duration_s - 0.5 / view.fs:  # half a sample of slack
                     continue
-                segs.append(rate_segment(view, aircraft, spec, a2, b2, s, controls=kept))
+                seg = rate_segment(view, aircraft, spec, a2, b2, s, controls=kept)
+                if seg.controls:  # no control reached the SNR threshold over the segment itself
+                    segs.append(seg)
     segs.sort(key=lambda g: (g.t_start, g.axis != "longitudinal"))
     return segs
 
