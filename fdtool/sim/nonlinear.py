@@ -194,31 +194,38 @@ def evaluate(
     Iinv = af.inertia_inv
     pa = p - p_gust
 
-    def rigid(alphadot: float) -> tuple[np.ndarray, tuple[float, ...]]:
-        X, Y, Z, L, M, N = _aero_body(af, a, V, alpha, beta, pa, q, r, alphadot, ctrl, rho, T)
-        udot = r * v - q * w + X / af.m - g * sth
-        vdot = p * w - r * u + Y / af.m + g * cth * sphi
-        wdot = q * u - p * v + Z / af.m + g * cth * cphi
-        om = np.array([p, q, r])
-        wdot_ang = Iinv @ (np.array([L, M, N]) - np.cross(om, I @ om))
-        return np.array([udot, vdot, wdot, *wdot_ang]), (X, Y, Z)
-
-    # α̇ enters the forces linearly: evaluate at α̇ = 0 and at α̇ = 1 and solve
+    X, Y, Z, L, M, N = _aero_body(af, a, V, alpha, beta, pa, q, r, 0.0, ctrl, rho, T)
+    # α̇ enters the forces linearly (CL_alphadot, Cm_alphadot): solve
     # α̇ = (u_a ẇ − w_a u̇)/(u_a² + w_a²) exactly (wind held constant over the step).
-    d0, _ = rigid(0.0)
-    d1, _ = rigid(1.0)
+    qS = 0.5 * rho * V * V * af.S
+    kc = af.c / (2.0 * V)
+    dX = qS * a["CL_alphadot"] * kc * math.sin(alpha)  # ∂X/∂α̇, N·s
+    dZ = -qS * a["CL_alphadot"] * kc * math.cos(alpha)
+    dM = qS * af.c * a["Cm_alphadot"] * kc
+    udot0 = r * v - q * w + X / af.m - g * sth
+    vdot = p * w - r * u + Y / af.m + g * cth * sphi
+    wdot0 = q * u - p * v + Z / af.m + g * cth * cphi
     vxz2 = ua * ua + wa * wa
-    ad0 = (ua * d0[2] - wa * d0[0]) / vxz2
-    k = (ua * (d1[2] - d0[2]) - wa * (d1[0] - d0[0])) / vxz2
-    alphadot = ad0 / (1.0 - k)
-    dyn, (X, Y, Z) = rigid(alphadot)
+    alphadot = ((ua * wdot0 - wa * udot0) / vxz2) / (1.0 - (ua * dZ - wa * dX) / (af.m * vxz2))
+    X, Z, M = X + dX * alphadot, Z + dZ * alphadot, M + dM * alphadot
+    udot, wdot = udot0 + dX * alphadot / af.m, wdot0 + dZ * alphadot / af.m
+    Ip = I[0, 0] * p - I[0, 2] * r
+    Iq = I[1, 1] * q
+    Ir = I[2, 2] * r - I[2, 0] * p
+    # I ω̇ = M − ω × I ω
+    m1 = L - (q * Ir - r * Iq)
+    m2 = M - (r * Ip - p * Ir)
+    m3 = N - (p * Iq - q * Ip)
+    pdot = Iinv[0, 0] * m1 + Iinv[0, 1] * m2 + Iinv[0, 2] * m3
+    qdot = Iinv[1, 0] * m1 + Iinv[1, 1] * m2 + Iinv[1, 2] * m3
+    rdot = Iinv[2, 0] * m1 + Iinv[2, 1] * m2 + Iinv[2, 2] * m3
     tth = sth / cth
     phidot = p + tth * (q * sphi + r * cphi)
     thdot = q * cphi - r * sphi
     psidot = (q * sphi + r * cphi) / cth
     R = _dcm_body_to_ned(phi, th, psi)
     ned = R @ np.array([u, v, w])
-    xdot = np.concatenate([dyn, [phidot, thdot, psidot], ned])
+    xdot = np.array([udot, vdot, wdot, pdot, qdot, rdot, phidot, thdot, psidot, ned[0], ned[1], ned[2]])
     qbar = 0.5 * rho * V * V
     aux = {
         "V": V, "alpha": alpha, "beta": beta, "alphadot": alphadot, "rho": rho, "h": h, "qbar": qbar,
