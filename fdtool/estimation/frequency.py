@@ -147,6 +147,24 @@ def _smooth_spectrum(raw: np.ndarray, f: np.ndarray, half_width_hz: float) -> np
     return (w @ raw) / w.sum(axis=1)
 
 
+def _sigma_blocks(S: np.ndarray, segs: Sequence[_SegmentFT], omega: np.ndarray) -> list[np.ndarray]:
+    """Covariance (2M × 2M, ``[Re; Im]``) of each segment's transformed equation error.
+
+    For a stationary error of two-sided spectrum ``S`` (``[y]²·s``),
+    ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)``.
+    """
+    sq = np.sqrt(np.outer(S, S))
+    out = []
+    for s in segs:
+        C = sq * _omega_dirichlet(omega[:, None] - omega[None, :], s.n, s.dt)
+        Pm = sq * _omega_dirichlet(omega[:, None] + omega[None, :], s.n, s.dt)
+        Raa = 0.5 * (C + Pm).real
+        Rbb = 0.5 * (C - Pm).real
+        Rab = 0.5 * (Pm - C).imag
+        out.append(np.block([[Raa, Rab], [Rab.T, Rbb]]))
+    return out
+
+
 def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int) -> dict[str, Any]:
     """Least squares over stacked segments with conventional and coloured covariances."""
     omega = 2 * np.pi * freqs_hz
@@ -193,22 +211,31 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int) -> dict[str
     # Coloured: sandwich with a stationary equation error of spectrum S(ω).
     T = np.array([s.n * s.dt for s in segs])
     E = e_c.reshape(len(segs), m)
+    half = 3.0 / float(np.mean(T))
     raw = np.sum(np.abs(E) ** 2, axis=0) / np.sum(T)  # pooled |E|²/T
-    S = _smooth_spectrum(raw, freqs_hz, 3.0 / float(np.mean(T)))
-    S = np.maximum(S, 1e-300)
-    sq = np.sqrt(np.outer(S, S))
+    raw_s = np.maximum(_smooth_spectrum(raw, freqs_hz, half), 1e-300)
+    A_seg = [_stacked(A_c[i * m:(i + 1) * m]) for i in range(len(segs))]
+    # The fit absorbs residual power where the regressors have it (low
+    # frequencies, where the information is): |ê|² underestimates S there.  Choose
+    # S so that the *expected* smoothed residual spectrum E|ê_k|² = diag(R Σ(S) R)
+    # matches the observed one (a local leverage correction; a few fixed-point steps).
+    S = raw_s.copy()
+    for _ in range(4):
+        sigs = _sigma_blocks(S, segs, omega)
+        AtSA = sum(Ai.T @ (Sig @ Ai) for Ai, Sig in zip(A_seg, sigs))
+        expected = np.zeros(m)
+        for Ai, Sig in zip(A_seg, sigs):
+            AG = Ai @ G_inv
+            d = np.diag(Sig) - 2.0 * np.sum(AG * (Sig @ Ai), axis=1) + np.sum((AG @ AtSA) * AG, axis=1)
+            expected += d[:m] + d[m:]
+        expected /= np.sum(T)
+        S = S * raw_s / np.maximum(_smooth_spectrum(expected, freqs_hz, half), 1e-300)
+    sigs = _sigma_blocks(S, segs, omega)
     AtSA = np.zeros((P, P))
+    AtSSA = np.zeros((P, P))
     tr_S = 0.0
     tr_SS = 0.0
-    AtSSA = np.zeros((P, P))
-    for i, s in enumerate(segs):
-        C = sq * _omega_dirichlet(omega[:, None] - omega[None, :], s.n, s.dt)
-        Pm = sq * _omega_dirichlet(omega[:, None] + omega[None, :], s.n, s.dt)
-        Raa = 0.5 * (C + Pm).real
-        Rbb = 0.5 * (C - Pm).real
-        Rab = 0.5 * (Pm - C).imag
-        Sig = np.block([[Raa, Rab], [Rab.T, Rbb]])
-        Ai = _stacked(A_c[i * m:(i + 1) * m])
+    for Ai, Sig in zip(A_seg, sigs):
         SA = Sig @ Ai
         AtSA += Ai.T @ SA
         AtSSA += SA.T @ SA

@@ -259,3 +259,30 @@ def test_plot_fd_fit(tmp_path) -> None:
     empty = EstimationResult("Cm", "ee", DerivativeTable((), [], [], [], np.zeros((0, 0)), 0))
     with pytest.raises(ValueError, match="no frequency-domain fit"):
         plot_fd_fit(empty)
+
+
+def _coloured_problem() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Regressors of a 3-2-1-1-like maneuver (α-, q-, δ-like) and the truth of ``y = Xθ + e``."""
+    dt, n = 0.02, 1000
+    u = np.zeros(n)
+    u[50:200], u[200:300], u[300:350], u[350:400] = 1, -1, 1, -1
+    b, a = signal.butter(2, 0.8, fs=1 / dt)
+    a1 = signal.lfilter(b, a, u)
+    X = np.column_stack([a1, np.gradient(a1, dt), u])
+    return X, np.array([-0.04, -0.27, -0.058]), frequency_grid(0.1, 2.0, 0.02)
+
+
+def test_colored_stderr_matches_scatter_with_coloured_residuals() -> None:
+    """AR(1) equation error (ρ = 0.9) over a 20 s record, frequencies 2.5× oversampled."""
+    X, theta, f = _coloured_problem()
+    est, se, se_c = [], [], []
+    for seed in range(40):
+        e = signal.lfilter([1.0], [1.0, -0.9], np.random.default_rng(seed).standard_normal(X.shape[0])) * 2e-3
+        r = fit_frequency_domain(X, X @ theta + e, 0.02, f, ["a", "q", "u"], emit_warnings=False)
+        est.append(r.table.values)
+        se.append(r.table.stderr)
+        se_c.append(r.table.stderr_conventional)
+    sd = np.std(est, axis=0, ddof=1)
+    ratio = np.mean(se, axis=0) / sd
+    assert np.all((ratio > 0.75) & (ratio < 1.3))  # 300 seeds: 1.00–1.05 (benchmarks/accuracy_fd.py)
+    assert np.all(np.mean(se_c, axis=0) / sd < 0.85)  # the conventional σ is too small
