@@ -286,3 +286,37 @@ def test_colored_stderr_matches_scatter_with_coloured_residuals() -> None:
     ratio = np.mean(se, axis=0) / sd
     assert np.all((ratio > 0.75) & (ratio < 1.3))  # 300 seeds: 1.00–1.05 (benchmarks/accuracy_fd.py)
     assert np.all(np.mean(se_c, axis=0) / sd < 0.85)  # the conventional σ is too small
+
+
+@pytest.mark.realdata
+def test_attas_elevator_jomega_agrees_with_logged_qdot(flight_data_dir) -> None:
+    """DLR ATTAS elevator 3211s (two runs as two segments): the q̇ row from jω·Q(ω)
+    agrees with a time-domain fit to the *logged* pitch acceleration."""
+    from scipy.io import loadmat
+
+    xs, us, qd, regs = [], [], [], []
+    for name in ("fAttasElv1", "fAttasElv2"):
+        path = flight_data_dir / "jategaonkar" / f"{name}.mat"
+        if not path.is_file():
+            pytest.skip(f"{path} not found")
+        D = loadmat(path)[name]
+        r = np.deg2rad
+        xs.append(np.column_stack([r(D[:, 12]), D[:, 14], r(D[:, 7]), r(D[:, 10])]))  # α, V, q, θ
+        us.append(r(D[:, 21])[:, None])  # elevator
+        qd.append(r(D[:, 17]))  # logged q̇
+        regs.append(np.column_stack([xs[-1][:, 0], xs[-1][:, 2], us[-1][:, 0]]))
+    dt = 0.04
+    f = frequency_grid(0.1, 2.0, 0.02)
+    fd = fit_state_space_row(xs, us, dt, f, ["alpha", "V", "q", "theta"], ["de"], "q",
+                             regressors=["alpha", "q", "de"], emit_warnings=False)
+    # Time domain, each run with its own bias, on the logged q̇.
+    X = np.vstack([np.column_stack([g, np.full(len(g), k == 0), np.full(len(g), k == 1)])
+                   for k, g in enumerate(regs)]).astype(float)
+    y = np.concatenate(qd)
+    th, *_ = np.linalg.lstsq(X, y, rcond=None)
+    e = y - X @ th
+    se_td = np.sqrt(np.diag(e @ e / (len(y) - 5) * np.linalg.inv(X.T @ X)))[:3]
+    assert fd.fit["r2"] > 0.97
+    assert np.all(fd.table.values < 0)  # statically stable, damped, elevator-down pitches nose down
+    comb = np.sqrt(fd.table.stderr ** 2 + se_td ** 2)
+    assert np.all(np.abs(fd.table.values - th[:3]) < 3 * comb)
