@@ -38,7 +38,8 @@ class AirDataResult:
     Attributes
     ----------
     flight : FlightData
-        Input flight plus ``V`` (m/s), ``alpha``, ``beta`` (rad) and ``wind_n wind_e wind_d`` (m/s).
+        Input flight plus those of ``V`` (m/s), ``alpha``, ``beta`` (rad) it lacked, and
+        ``wind_n wind_e wind_d`` (m/s).
     wind : numpy.ndarray
         Wind (north, east, down), m/s (NaN components when undetermined).
     stderr : numpy.ndarray
@@ -130,9 +131,10 @@ def estimate_wind(vned: np.ndarray, phi: np.ndarray, theta: np.ndarray, psi: np.
             d = vned[:2] - W[:, None]
             rng_ = np.sqrt(d[0] ** 2 + d[1] ** 2 + vned[2] ** 2)
             e = V - rng_
-            J = (d / np.maximum(rng_, 1e-6)).T  # d|v-W|/dW = -(v-W)/|.|, residual derivative is +
+            # e = V − |v − W|, so de/dW = (v − W)/|v − W|; Gauss–Newton: J δ = −e
+            J = (d / np.maximum(rng_, 1e-6)).T
             step, *_ = np.linalg.lstsq(J, -e, rcond=None)
-            W = W - step
+            W = W + step
             if np.max(np.abs(step)) < 1e-6:
                 break
         d = vned[:2] - W[:, None]
@@ -211,8 +213,7 @@ def airdata_from_inertial(flight: FlightData, confidence: float = 0.95,
     chans = [Channel("V", t, V, "m/s", source="vn ve vd phi theta psi wind"),
              Channel("alpha", t, alpha, "rad", source="vn ve vd phi theta psi wind"),
              Channel("beta", t, beta, "rad", source="vn ve vd phi theta psi wind")]
-    if "V" in flight:
-        chans = chans[1:]  # keep the measured airspeed
+    chans = [c for c in chans if c.name not in flight]  # measured air data are kept
     chans += [Channel(f"wind_{c}", t, np.full(t.size, Wu[k]), "m/s", source=f"constant wind ({method})")
               for k, c in enumerate("ned")]
     return AirDataResult(flight.with_channels(chans), W, se, method, det, confidence, tuple(warn))

@@ -341,7 +341,8 @@ def _fft_conv(A: np.ndarray, k: np.ndarray) -> np.ndarray:
     return out[L:L + n]
 
 
-def _choose_outputs(flight: FlightData) -> tuple[list[str], str]:
+def _choose_outputs(flight: FlightData, settings: CompatSettings,
+                    skipped: list[tuple[str, str]]) -> tuple[list[str], str]:
     air = [c for c in AIR if c in flight]
     outs = air + [c for c in ATT + ("h",) if c in flight]
     mode = "air data"
@@ -354,7 +355,12 @@ def _choose_outputs(flight: FlightData) -> tuple[list[str], str]:
                 f"compat: flight {flight.flight_id!r} has neither air data (V, alpha, beta) nor inertial "
                 f"velocity (vn, ve, vd); nothing to reconstruct")
     elif all(c in flight for c in VEL):
-        outs = outs + list(VEL)
+        # inertial velocity differs from the air-relative one by the wind: fit it only with the wind
+        if settings.wind:
+            outs = outs + list(VEL)
+        else:
+            skipped.append(("inertial velocity (vn, ve, vd) fit", "compat.wind = false; with air data the "
+                            "inertial velocity is fitted only together with a constant wind"))
     return outs, mode
 
 
@@ -521,7 +527,7 @@ def reconstruct(
                       f"in m/s^2?)", IdentifiabilityWarning, stacklevel=2)
     caught: list[str] = []
     skipped: list[tuple[str, str]] = []
-    outputs, mode = _choose_outputs(flight)
+    outputs, mode = _choose_outputs(flight, settings, skipped)
     for c in ("phi", "theta", "psi", "h"):
         if c not in flight:
             skipped.append((f"{c} reconstruction", f"no channel {c!r} in the flight"))
@@ -654,15 +660,19 @@ def reconstruct(
                  "confidence": settings.confidence, "lever_arms_m": {
                      "alpha_vane": model.r_alpha.tolist(), "beta_vane": model.r_beta.tolist(),
                      "pitot": model.r_pitot.tolist(), "accelerometer": model.r_acc.tolist()}})
-    if mode == "inertial":
+    if any(c not in flight for c in AIR) and all(c in flight for c in VEL + ATT):
+        # no vanes (or no pitot): the missing air data come from inertial velocity, attitude and wind
         from .airdata import airdata_from_inertial
 
-        ad = airdata_from_inertial(corrected, confidence=settings.confidence)
+        if "wind_n" in est:  # the output-error fit estimated the wind already
+            ad = airdata_from_inertial(corrected, confidence=settings.confidence,
+                                       wind=(est["wind_n"], est["wind_e"], est.get("wind_d", 0.0)))
+        else:
+            ad = airdata_from_inertial(corrected, confidence=settings.confidence)
+            rows.extend(ad.rows())
+            table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
         corrected = ad.flight
         info["wind"] = ad.to_dict()
-        for row in ad.rows():
-            rows.append(row)
-        table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
         caught.extend(ad.warnings)
     corrected = corrected.with_step(ProcessingStep("compat", {
         "applied": {k: v for k, v in est.items()}, "mode": mode,
