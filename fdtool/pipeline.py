@@ -2,7 +2,8 @@
 
 ``process_flight`` runs, for one log::
 
-    read → apply_mapping → resample → compat (reconstruct) → maneuvers → estimate → report
+    read → apply_mapping → resample → maneuvers → compat (reconstruct, on the maneuvers)
+         → estimate (on the corrected flight) → report
 
 and returns a :class:`FlightOutcome`.  Every stage is called through its public
 function (docs/interfaces.md); a stage that is not installed or fails gives a
@@ -220,12 +221,21 @@ def _stage(name: str, module: str, attr: str) -> Callable[..., Any]:
 
 
 def _uniq(items: Iterable[str]) -> tuple[str, ...]:
-    seen: dict[str, None] = {}
+    """Warnings without repeats, in order.
+
+    A stage's warning usually arrives twice (through ``warnings.warn`` and in its
+    result's ``warnings``) with different prefixes; the message after the
+    ``"<where>: "`` prefix decides what is a repeat, and the first one is kept.
+    """
+    seen: dict[str, str] = {}
     for s in items:
-        s = str(s).strip()
-        if s and s not in seen:
-            seen[s] = None
-    return tuple(seen)
+        s = " ".join(str(s).split())
+        if not s:
+            continue
+        body = s.split(": ", 1)[1] if ": " in s else s
+        if body not in seen:
+            seen[body] = s
+    return tuple(seen.values())
 
 
 def _analysis_rate(flight: Any, settings: Settings, names: Sequence[str]) -> float:
@@ -345,14 +355,9 @@ def process_flight(
         flight = timed("resample", mapped.resample, rate, method=settings.resample.method,
                        band_hz=settings.resample.band_hz)
 
-        compat = None
-        if settings.compat.enabled:
-            reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
-            compat = timed("compat", reconstruct, flight, ac, settings.compat)
-            collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
-            if settings.compat.apply and getattr(compat, "corrected", None) is not None:
-                flight = compat.corrected
-
+        # maneuvers first, then data compatibility on them: the kinematic fit needs the excitation
+        # the maneuvers give (instrument errors are not identifiable from trim), its cost grows with
+        # the data fitted, and each maneuver gets its own initial state (no drift over trim periods)
         if settings.maneuvers.segments:
             manual = need("maneuvers", "fdtool.maneuvers", "manual_segments")
             segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight, ac,
@@ -367,6 +372,15 @@ def process_flight(
             raise EstimationError(
                 f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
                 f"give maneuvers with --segment START:END or check [maneuvers] settings")
+
+        compat = None
+        if settings.compat.enabled:
+            reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
+            compat = timed("compat", reconstruct, flight, ac, settings.compat,
+                           segments=[(float(s.t_start), float(s.t_end)) for s in usable])
+            collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
+            if settings.compat.apply and getattr(compat, "corrected", None) is not None:
+                flight = compat.corrected
 
         estimate = need("estimation", "fdtool.estimation", "estimate")
         results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
