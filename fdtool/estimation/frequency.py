@@ -165,7 +165,8 @@ def _sigma_blocks(S: np.ndarray, segs: Sequence[_SegmentFT], omega: np.ndarray) 
     return out
 
 
-def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int) -> dict[str, Any]:
+def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
+           names: Sequence[str] = ()) -> dict[str, Any]:
     """Least squares over stacked segments with conventional and coloured covariances."""
     omega = 2 * np.pi * freqs_hz
     m = freqs_hz.size
@@ -189,7 +190,8 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int) -> dict[str
     scale = np.sqrt(np.sum(A * A, axis=0))
     if np.any(scale == 0) or not np.all(np.isfinite(scale)):
         bad = int(np.flatnonzero(~(scale > 0))[0])
-        raise EstimationError(f"frequency-domain fit: regressor {bad} has no content in the frequency band "
+        what = repr(names[bad]) if bad < len(names) else ("boundary term" if bad >= p else str(bad))
+        raise EstimationError(f"frequency-domain fit: regressor {what} has no content in the frequency band "
                               f"(constant or zero signal)")
     As = A / scale
     sv = np.linalg.svd(As, compute_uv=False)
@@ -462,7 +464,7 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
     if units is not None and len(units) != p:
         raise EstimationError(f"frequency-domain fit: {len(units)} units for {p} parameters")
     segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction)
-    sol = _solve(segs, f, p)
+    sol = _solve(segs, f, p, names)
     return _build_result(sol, names, units, model, confidence, cov_type, f, len(segs), segment_times,
                          emit_warnings, extra={"boundary": boundary if z_segs is not None else "none"})
 

@@ -182,7 +182,7 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
                 G = np.column_stack([g_end, g_start])
         times.append(t0 + (n - 1) * dt)
         try:
-            sol = _solve([_SegmentFT(X=FX, Y=FY, G=G, n=n, dt=dt)], f, p)
+            sol = _solve([_SegmentFT(X=FX, Y=FY, G=G, n=n, dt=dt)], f, p, names)
         except EstimationError:
             vals.append(np.full(p, np.nan))
             ses.append(np.full(p, np.nan))

@@ -225,7 +225,7 @@ def test_bad_input() -> None:
         fit_frequency_domain(X, y, 0.02, f, ["a"])
     with pytest.raises(EstimationError, match="samples"):
         fit_frequency_domain(X, y[:100], 0.02, f, ["a", "b"])
-    with pytest.raises(EstimationError, match="no content"):
+    with pytest.raises(EstimationError, match="'c' has no content"):
         fit_frequency_domain(np.column_stack([X[:, 0], np.full(200, 3.0)]), y, 0.02, f, ["a", "c"])
     with pytest.raises(ConfigError, match="Nyquist"):
         fit_frequency_domain(X, y, 0.02, [1.0, 30.0], ["a", "b"])
@@ -320,3 +320,43 @@ def test_attas_elevator_jomega_agrees_with_logged_qdot(flight_data_dir) -> None:
     assert np.all(fd.table.values < 0)  # statically stable, damped, elevator-down pitches nose down
     comb = np.sqrt(fd.table.stderr ** 2 + se_td ** 2)
     assert np.all(np.abs(fd.table.values - th[:3]) < 3 * comb)
+
+
+def test_post_failure_split_stabilator(repo_dir) -> None:
+    """Seed 000 study C1/C3 sample flight (6-DOF, 5 % noise): after the left stabilator
+    sticks at 15 s the right one is a separate input; its pitch and the
+    failure-induced rolling-moment derivatives are recovered from jω transforms."""
+    import json
+
+    import fdtool
+
+    path = repo_dir / "sample_data" / "f4_failure.mcap"
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    fl = fdtool.read(path)
+    post = json.loads(path.with_name(path.name + ".truth.json").read_text())["failures"][0]["dimensional_post"]
+    m = fl.time >= 16.0
+
+    def cols(names: list[str]) -> np.ndarray:
+        return np.column_stack([fl.values(n)[m] for n in names])
+
+    u = cols(["de_left", "de_right"])
+    assert np.ptp(u[:, 0]) == 0.0  # stuck: its derivatives are not identifiable after the failure
+    f = frequency_grid(0.1, 2.0, 0.02)
+    rq = fit_state_space_row(cols(["alpha", "V", "q", "theta"]), u, fl.dt, f, ["alpha", "V", "q", "theta"],
+                             ["de_left", "de_right"], "q", regressors=["alpha", "V", "q", "de_right"],
+                             emit_warnings=False)
+    rp = fit_state_space_row(cols(["beta", "p", "r", "phi"]), u, fl.dt, f, ["beta", "p", "r", "phi"],
+                             ["de_left", "de_right"], "p", regressors=["beta", "p", "r", "de_right"],
+                             emit_warnings=False)
+    assert rq.table.value("M_de_right") == pytest.approx(post["M_de_right"], rel=0.03)
+    assert rq.table.value("M_alpha") == pytest.approx(post["M_alpha"], rel=0.03)
+    # The rolling moment of the asymmetric stabilator: present, significant, right size.
+    L = rp.table.value("L_de_right")
+    assert abs(L) > 20 * rp.table.se("L_de_right")
+    assert L == pytest.approx(post["L_de_right"], rel=0.05)
+    assert rp.table.value("L_p") == pytest.approx(post["L_p"], rel=0.1)
+    # Including the stuck side is refused with a message naming the problem.
+    with pytest.raises(EstimationError, match="'L_de_left' has no content"):
+        fit_state_space_row(cols(["beta", "p", "r", "phi"]), u, fl.dt, f, ["beta", "p", "r", "phi"],
+                            ["de_left", "de_right"], "p", emit_warnings=False)
