@@ -167,6 +167,12 @@ def build_state_space(
     return StateSpace(A, B, tr.condition, dict(tr.controls), coefs)
 
 
+def _is_control_term(name: str) -> bool:
+    """True for a control derivative (``Cm_de_left``, ``Cl_da``...), not an intercept or stability term."""
+    reg = name.split("_", 1)[1]
+    return reg in ("de", "de_left", "de_right", "da", "dr")
+
+
 def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation: Φ = e^{AΔt}, Γ = ∫₀^Δt e^{As} ds B (``dt`` in s)."""
     n, m = B.shape
@@ -179,9 +185,9 @@ def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
 
 def simulate_linear_states(
     A: np.ndarray | list, B: np.ndarray, du: np.ndarray, dt: float, x0: np.ndarray | None = None,
-    schedule: list[tuple[int, np.ndarray, np.ndarray]] | None = None,
+    schedule: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Propagate ẋ = A x + B u with ZOH inputs.
+    """Propagate ẋ = A x + B u (+ c after a model change) with ZOH inputs.
 
     Parameters
     ----------
@@ -193,8 +199,9 @@ def simulate_linear_states(
         Step, s.
     x0 : numpy.ndarray, optional
         Initial perturbation (default 0: trim).
-    schedule : list of (step index, A, B), optional
-        Model changes (failures) from a step index on.
+    schedule : list of (step index, A, B, c), optional
+        Model changes (failures) from a step index on; ``c`` is a constant
+        state-derivative term (the force and moment change at the trim controls).
 
     Returns
     -------
@@ -208,17 +215,20 @@ def simulate_linear_states(
     xd = np.zeros((N, n))
     cur = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
     changes = sorted(schedule or [], key=lambda s: s[0])
-    Ac, Bc = A, B
+    Ac, Bc, cc = A, B, np.zeros(n)
     Phi, Gam = discretize(Ac, Bc, dt)
+    Gc = np.zeros(n)
     ci = 0
     for k in range(N):
         while ci < len(changes) and changes[ci][0] <= k:
-            Ac, Bc = changes[ci][1], changes[ci][2]
+            Ac, Bc, cc = changes[ci][1], changes[ci][2], np.asarray(changes[ci][3], dtype=float)
             Phi, Gam = discretize(Ac, Bc, dt)
+            # the constant term is a held input too: Γ_c = ∫ e^{As} ds c
+            Gc = discretize(Ac, cc.reshape(-1, 1), dt)[1].ravel()
             ci += 1
         x[k] = cur
-        xd[k] = Ac @ cur + Bc @ du[k]
-        cur = Phi @ cur + Gam @ du[k]
+        xd[k] = Ac @ cur + Bc @ du[k] + cc
+        cur = Phi @ cur + Gam @ du[k] + Gc
     return x, xd
 
 
@@ -271,10 +281,17 @@ def simulate_linear(
                           for k in INPUTS])
     sched = []
     if aero_schedule is not None and lon:
+        a_nom = aero_derivatives(ac)
+        u0 = np.array([trim_u[k] for k in INPUTS])
         for t0, aset in zip(aero_schedule.times[1:], aero_schedule.sets[1:]):
             k0 = int(np.searchsorted(t_ctrl, t0 - 1e-12))
             s2 = build_state_space(ac, aero=aset, trim_result=tr)
-            sched.append((k0, s2.A, s2.B))
+            # A changed control effectiveness changes the force and moment of the surfaces at
+            # their trim deflection: c = (B_post − B_mixed) u₀, with B_mixed the post-failure
+            # model but nominal control derivatives (the stability changes are about trim).
+            mixed = {k: (a_nom[k] if _is_control_term(k) else v) for k, v in aset.items()}
+            s_mixed = build_state_space(ac, aero=mixed, trim_result=tr)
+            sched.append((k0, s2.A, s2.B, (s2.B - s_mixed.B) @ u0))
     x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched)
     idx = np.arange(0, t_ctrl.size, step)[: t_out.size]
     if idx.size < t_out.size:

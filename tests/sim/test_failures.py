@@ -107,3 +107,19 @@ def test_split_stabilator_failure_c1() -> None:
 def test_failures_need_a_full_model() -> None:
     with pytest.raises(ConfigError, match="lateral-only"):
         simulate_flight("b747", "da:doublet@1,amp=1", 5.0, fidelity="linear", failures="da:loss@1,eff=0.5")
+
+
+def test_linear_and_nonlinear_agree_after_a_split_failure() -> None:
+    """The linear model rebuilt with the post-failure derivatives follows the 6-DOF (small inputs)."""
+    kw = dict(duration_s=8.0, dt=0.02, noise=0.0, seed=0, failures="de_left:stuck@2,pos=1.2,eff=0.333")
+    spec = "de_right:doublet@3,width=1,amp=0.5"
+    nl = simulate_flight("f4", spec, fidelity="nonlinear", **kw).true_flight
+    li = simulate_flight("f4", spec, fidelity="linear", **kw).true_flight
+    # longitudinal states within 2 % of their peak; the roll the failure causes is small
+    # (0.5 deg/s) next to the pitch motion, so second-order inertial and kinematic coupling
+    # of the 6-DOF shows in p (stuck surface without effectiveness loss: 7 % as well)
+    for s, tol in (("q", 0.02), ("alpha", 0.02), ("theta", 0.02), ("V", 0.02), ("phi", 0.03), ("p", 0.12)):
+        a, b = nl.values(s), li.values(s)
+        assert np.max(np.abs(a - b)) < tol * np.max(np.abs(a - a[0])), s
+    # without the constant force/moment change at the trim deflection (c = (B_post - B_mixed) u0)
+    # the linear model would miss the failure transient: q would be off by about 50 % of its peak

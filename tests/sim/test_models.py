@@ -169,3 +169,17 @@ def test_body_axis_derivatives_are_recovered_from_noise_free_data() -> None:
     assert theta[2] == pytest.approx(body["CZ_de"], rel=0.02)
     # α̇ ≈ q + Z_alpha α in the short period: CZ_q absorbs CZ_alphadot
     assert theta[1] == pytest.approx(body["CZ_q"] + body["CZ_alphadot"], rel=0.1)
+
+
+@pytest.mark.parametrize("table,match", [
+    ('A = [[1.0, 2.0], [3.0, 4.0]]\nB = [[0.0], [0.0], [0.0], [0.0]]\ninputs = ["da"]', "4×4"),
+    ('A = [[0.0, 0.0, 0.0, 0.0]]\ninputs = ["da"]', "needs A"),
+    ('A = "x"\nB = [[0.0]]\ninputs = ["da"]', "needs A"),
+])
+def test_bad_lateral_state_space(table: str, match: str, tmp_path) -> None:
+    p = tmp_path / "lat.toml"
+    p.write_text('[aircraft]\nname="x"\n[geometry]\nwing_area_m2=1\nspan_m=1\nchord_m=1\n'
+                 '[mass]\nmass_kg=1\nIxx_kgm2=1\nIyy_kgm2=1\nIzz_kgm2=1\n'
+                 '[flight_condition]\nV_mps=10\naltitude_m=0\n[sim.lateral_state_space]\n' + table + "\n")
+    with pytest.raises(ConfigError, match=match):
+        state_space_lateral_from_config(AircraftConfig.from_toml(p))
