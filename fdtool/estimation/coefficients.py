@@ -266,7 +266,7 @@ def compute_coefficients(
     aircraft: AircraftConfig,
     t_range: tuple[float, float] | None = None,
     smoothing: str = "fourier",
-    accel_lever_arm: bool = True,
+    lever_arms: bool = True,
 ) -> CoefficientData:
     """Aerodynamic coefficients and regressor signals over one time range.
 
@@ -283,9 +283,12 @@ def compute_coefficients(
     smoothing : str
         Differentiation method for angular accelerations and α̇, β̇ (see
         :func:`smoothed_derivative`).
-    accel_lever_arm : bool
-        Move the accelerometer reading to the CG when ``sensors.accelerometer`` is
-        configured (turn off if an earlier stage already did).
+    lever_arms : bool
+        Move the accelerometer reading and the α, β vane readings to the CG when the
+        config gives ``sensors.accelerometer`` / ``alpha_vane`` / ``beta_vane``, unless
+        the flight's history shows that the compatibility stage already did.  A vane
+        ahead of the CG sees α − q x/V and β + r x/V: left uncorrected, the rate
+        derivatives (Cm_q, CZ_q, Cn_r, CY_r...) absorb those terms.
 
     Returns
     -------
@@ -306,13 +309,32 @@ def compute_coefficients(
     dt = float(np.median(np.diff(t)))
     n = t.size
     sig: dict[str, np.ndarray] = {k: fl.values(k) for k in PASS_THROUGH if k in fl}
+    src: dict[str, str] = {}
+    done = {}
+    for h in flight.history:
+        if h.name == "compat":
+            done["acc"] = done.get("acc", False) or bool(h.params.get("accelerometer_to_cg"))
+            done["vanes"] = done.get("vanes", False) or bool(h.params.get("vanes_to_cg"))
+    acc_arm = lever_arms and not done.get("acc", False)
+    vane_arm = lever_arms and not done.get("vanes", False)
     for k, v in sig.items():
         if not np.all(np.isfinite(v)):
             raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
     for k in ("pdot", "qdot", "rdot"):
         if k in fl and not np.all(np.isfinite(fl.values(k))):
             raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
-    src: dict[str, str] = {}
+    if vane_arm and all(k in sig for k in ("p", "q", "r", "V")):
+        # first order of the exact relation (seed 001 eq. 15): α_vane = α + (p y − q x)/V,
+        # β_vane = β + (r x − p z)/V; the second-order error is (ω r / V)², negligible
+        for vane, ang in (("alpha_vane", "alpha"), ("beta_vane", "beta")):
+            r_v = aircraft.sensor_position(vane)
+            if ang in sig and vane in aircraft.sensors and np.any(r_v != 0):
+                if ang == "alpha":
+                    d = (sig["p"] * r_v[1] - sig["q"] * r_v[0]) / sig["V"]
+                else:
+                    d = (sig["r"] * r_v[0] - sig["p"] * r_v[2]) / sig["V"]
+                sig[ang] = sig[ang] - d
+                src[ang] = f"moved to CG from the {vane} at {r_v.tolist()} m"
     if "qbar" not in sig and "rho" in sig and "V" in sig:
         sig["qbar"] = 0.5 * sig["rho"] * sig["V"] ** 2
         src["qbar"] = "rho*V^2/2"
@@ -348,7 +370,7 @@ def compute_coefficients(
         if all(k in sig for k in ("ax", "ay", "az")):
             a = np.column_stack([sig["ax"], sig["ay"], sig["az"]])
             rpos = aircraft.sensor_position("accelerometer")
-            if accel_lever_arm and have_rates and np.any(rpos != 0):
+            if acc_arm and have_rates and np.any(rpos != 0):
                 # specific force at the sensor = at CG + ω̇ × r + ω × (ω × r)
                 a = a - (np.cross(omega_dot, rpos) + np.cross(omega, np.cross(omega, rpos)))
                 src["accel"] = f"moved to CG from {rpos.tolist()} m"
@@ -382,7 +404,7 @@ def segment_coefficients(
     aircraft: AircraftConfig,
     segments: Sequence[Any],
     smoothing: str = "fourier",
-    accel_lever_arm: bool = True,
+    lever_arms: bool = True,
 ) -> list[CoefficientData]:
     """:func:`compute_coefficients` for each segment.
 
@@ -391,7 +413,7 @@ def segment_coefficients(
     segments : sequence
         :class:`fdtool.maneuvers.Segment` objects or ``(t_start, t_end)`` pairs, s.
     """
-    return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, accel_lever_arm)
+    return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, lever_arms)
             for s in segments]
 
 
