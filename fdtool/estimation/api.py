@@ -364,8 +364,16 @@ def estimate(
         ee = fit_equation_error(spec, used, settings)
         fd = None
         if "fd" in settings.methods:
-            fd = fit_frequency(spec, used, ee.regressors, settings)
-            if "ee" in settings.methods:
+            try:
+                fd = fit_frequency(spec, used, ee.regressors, settings)
+            except EstimationError as e:
+                if settings.methods == ("fd",):
+                    raise
+                # keep the time-domain result; say why the other method is missing
+                msg = f"{spec.name}: frequency-domain fit failed: {e}"
+                warnings.warn(msg, DataQualityWarning, stacklevel=2)
+                ee = dataclasses.replace(ee, warnings=tuple(ee.warnings) + (msg,))
+            if fd is not None and "ee" in settings.methods:
                 ee, fd = compare_methods(ee, fd)
         if "ee" in settings.methods:
             results.append(ee)

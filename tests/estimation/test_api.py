@@ -174,3 +174,13 @@ def test_bad_input() -> None:
     calm = fl.slice(0.0, 0.9)  # before any input
     with pytest.raises(EstimationError, match="excite neither axis"):
         estimate(calm, ac, [(0.0, 0.9)], EE)
+
+
+def test_fd_failure_keeps_ee_result() -> None:
+    fl, ac, _ = simulate(13, duration=10.0, axes="longitudinal")
+    one_freq = dict(models=("Cm",), freq_min_hz=0.5, freq_max_hz=0.51, freq_step_hz=1.0)
+    with pytest.warns(UserWarning, match="frequency-domain fit failed"):
+        res = estimate(fl, ac, [(0.0, 10.0)], EstimationSettings(**one_freq))
+    assert [r.method for r in res] == ["ee"] and "frequency-domain fit failed" in res[0].warnings[-1]
+    with pytest.raises(EstimationError):
+        estimate(fl, ac, [(0.0, 10.0)], EstimationSettings(methods=("fd",), **one_freq))

@@ -107,3 +107,22 @@ def test_bad_input() -> None:
     nan = fl.with_channels([Channel("alpha", fl.time, np.full(fl.time.size, np.nan), "rad")])
     with pytest.raises(EstimationError, match="'alpha' has NaN"):
         compute_coefficients(nan, ac)
+
+
+def test_vane_lever_arm_and_compat_history() -> None:
+    from fdtool.flight import ProcessingStep
+
+    fl, ac, _ = simulate(3, duration=6.0)
+    ref = compute_coefficients(fl, ac)
+    r = np.array([6.0, 0.5, 0.4])
+    p, q, rr, V = (fl.values(k) for k in ("p", "q", "r", "V"))
+    a_v = fl.values("alpha") + (p * r[1] - q * r[0]) / V
+    b_v = fl.values("beta") + (rr * r[0] - p * r[2]) / V
+    moved = fl.with_channels([Channel("alpha", fl.time, a_v, "rad"), Channel("beta", fl.time, b_v, "rad")])
+    ac2 = ac.replace(sensors={"alpha_vane": Sensor(tuple(r)), "beta_vane": Sensor(tuple(r))})
+    cd = compute_coefficients(moved, ac2)
+    np.testing.assert_allclose(cd["alpha"], ref["alpha"], atol=1e-15)
+    np.testing.assert_allclose(cd["beta"], ref["beta"], atol=1e-15)
+    # after the compatibility stage moved the vanes, they are not moved again
+    done = moved.with_step(ProcessingStep("compat", {"vanes_to_cg": True, "accelerometer_to_cg": True}))
+    np.testing.assert_allclose(compute_coefficients(done, ac2)["alpha"], a_v)
