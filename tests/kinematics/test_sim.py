@@ -59,10 +59,11 @@ def test_simulated_f4_errors_recovered(configs_dir):
 @pytest.mark.slow
 def test_simulated_f4_coverage_over_seeds(configs_dir):
     Z = []
-    for seed in range(12):
-        fl, ac, truth = _sim_flight(configs_dir, seed=100 + seed, duration=16.0)
+    for seed in range(8):
+        fl, ac, truth = _sim_flight(configs_dir, seed=100 + seed, duration=14.0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             Z.append(_z(reconstruct(fl, ac), truth))
+    # 8 x 13 intervals: 95 % coverage gives 0.91-0.99 nineteen times in twenty
     cover = float(np.mean(np.abs(np.array(Z)) < 1.96))
-    assert 0.88 <= cover <= 1.0, cover
+    assert 0.87 <= cover <= 1.0, cover

@@ -1,0 +1,131 @@
+"""Standard errors of the output-error fit beyond the Cramér–Rao bound.
+
+* :func:`colored_middle` — the middle matrix of the coloured-residual correction
+  ``M⁻¹ [Σᵢ Σⱼ Sᵢᵀ R⁻¹ R̂ᵥᵥ(i−j) R⁻¹ Sⱼ] M⁻¹`` (Morelli & Klein 1997), with the residual
+  auto- and cross-correlations estimated per segment, Bartlett-tapered.
+* :func:`input_noise_cov` — the covariance caused by noise on the measured inputs
+  (rates, accelerations), which output error treats as exact.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+def colored_middle(E: list[np.ndarray], S: list[np.ndarray], rinv: np.ndarray, free: list[int],
+                    mask: list[np.ndarray]) -> tuple[np.ndarray, int]:
+    """Σᵢ Σⱼ Sᵢᵀ R⁻¹ R̂ᵥᵥ(i−j) R⁻¹ Sⱼ over segments, with tapered correlations; returns (matrix, max lag)."""
+    P = len(free)
+    mid = np.zeros((P, P))
+    lag_max = 0
+    for e, s, mk in zip(E, S, mask):
+        e = np.where(mk, e, 0.0)
+        n, m = e.shape
+        A = s[:, :, free] * rinv[None, :, None]  # (n, m, P)
+        thr = 2.0 / math.sqrt(n)
+        L = 1
+        for k in range(m):
+            ek = e[:, k] - e[:, k].mean()
+            c = np.correlate(ek, ek, "full")[n - 1:] if n < 2000 else acf_fft(ek)
+            rho = c / c[0] if c[0] > 0 else np.zeros_like(c)
+            below = np.flatnonzero(np.abs(rho[1:]) < thr)
+            L = max(L, int(below[0]) + 1 if below.size else n // 4)
+        # twice the first crossing captures the tail of the correlation; at least a twentieth of
+        # the record so that slow correlations are not missed, at most a quarter (estimate noise)
+        L = int(min(max(2 * L, n // 20, 1), max(n // 4, 1)))
+        lag_max = max(lag_max, L)
+        taper = 1.0 - np.arange(L + 1) / (L + 1)
+        taus = np.arange(-L, L + 1)
+        nfft = 1 << int(math.ceil(math.log2(2 * n)))
+        Ef = np.fft.rfft(e, nfft, axis=0)  # (F, m)
+        for k in range(m):
+            for l in range(m):
+                # r_kl(τ) = (1/n) Σ_i e_k(i) e_l(i+τ), τ = -L..L, Bartlett-tapered
+                cc = np.fft.irfft(np.conj(Ef[:, k]) * Ef[:, l], nfft)
+                r = cc[taus % nfft] / n * taper[np.abs(taus)]
+                # Σ_i Σ_j A_k(i)ᵀ r_kl(j−i) A_l(j) = A_kᵀ (Σ_τ r(τ) A_l(i+τ))
+                mid += A[:, k, :].T @ fft_conv(A[:, l, :], r[::-1])
+    return 0.5 * (mid + mid.T), lag_max
+
+
+def acf_fft(x: np.ndarray) -> np.ndarray:
+    n = x.size
+    nfft = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfft(x, nfft)
+    return np.fft.irfft(f * np.conj(f), nfft)[:n]
+
+
+def fft_conv(A: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """'same' convolution of each column of A with kernel k (odd length), via FFT."""
+    n = A.shape[0]
+    L = (k.size - 1) // 2
+    nfft = 1 << int(math.ceil(math.log2(n + k.size)))
+    out = np.fft.irfft(np.fft.rfft(A, nfft, axis=0) * np.fft.rfft(k, nfft)[:, None], nfft, axis=0)
+    return out[L:L + n]
+
+
+def input_noise_std(x: np.ndarray) -> float:
+    """White-noise standard deviation of a sampled signal from its third differences.
+
+    For a smooth signal plus white noise of variance σ², the third difference has
+    variance 20σ² (binomial weights 1, 3, 3, 1) while the signal's contribution is
+    of order (ω·dt)³ and negligible at flight-test sample rates.  A robust (median
+    absolute deviation) scale is used so that isolated spikes do not dominate.
+
+    Parameters
+    ----------
+    x : array
+        Samples (any unit).
+
+    Returns
+    -------
+    float
+        σ in the unit of ``x``.
+    """
+    d3 = np.diff(np.asarray(x, dtype=float), 3)
+    d3 = d3[np.isfinite(d3)]
+    if d3.size < 10:
+        return 0.0
+    mad = float(np.median(np.abs(d3 - np.median(d3))))
+    return 1.4826 * mad / math.sqrt(20.0)
+
+
+#: replicates of the input-noise propagation (fixed seed: same data, same σ)
+N_NOISE = 64
+
+
+def input_noise_cov(model: Any, th: np.ndarray, free: list[int], Sm: list[np.ndarray],
+                     Y: list[np.ndarray], rinv: np.ndarray, Minv: np.ndarray,
+                     mask: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter covariance caused by noise on the measured inputs (rates, accelerations).
+
+    Output error treats the inputs as exact, but their noise is integrated into random
+    walks of the reconstructed attitude and velocity, which the fit partly absorbs into
+    the biases; the residual-based corrections cannot see that part because the fit
+    removes it from the residuals.  So white noise of the level measured on each input
+    (:func:`input_noise_std`) is propagated: replicate inputs are integrated in one batch
+    and each output perturbation is mapped to a parameter perturbation through the
+    Gauss–Newton step ``δθ = M⁻¹ Σ Sᵀ R⁻¹ δy``.  The covariance of the replicates is added
+    to the output-noise covariance.
+    """
+    sig = np.array([input_noise_std(model.pqr[k]) for k in range(3)]
+                   + [input_noise_std(model.acc[k]) for k in range(3)])
+    P = len(free)
+    if not np.any(sig > 0):
+        return np.zeros((P, P)), sig
+    rng = np.random.default_rng(20240601)
+    K = N_NOISE
+    g = np.zeros((P, K))
+    for s, (i0, i1, _, _) in enumerate(model.segs):
+        n = i1 - i0
+        noise = rng.standard_normal((6, n, K)) * sig[:, None, None]
+        cols = np.repeat(th[:, None], K, axis=1)
+        X, w = model.states(cols, s, dw=noise[:3], da=noise[3:])
+        A = Sm[s][:, :, free] * rinv[None, :, None]  # (n, m, P)
+        for k in range(K):
+            dy = (model.outputs_of(X[:, :, k], w[:, :, k], th, s) - Y[s]) * mask[s]
+            g[:, k] += np.einsum("nmi,nm->i", A, dy, optimize=True)
+    dth = Minv @ g
+    return dth @ dth.T / K, sig
