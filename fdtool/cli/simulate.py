@@ -39,7 +39,9 @@ def _turbulence(text: str | None) -> str | float | None:
               help="Aircraft config (configs/f4.toml; or f4, b747, aerosonde).")
 @click.option("--input", "input_spec", default="", show_default=False,
               help="Excitation: 'de:doublet@5,width=1,amp=2;da:doublet@20,amp=3' (s, deg) or a CSV/TOML file.")
-@click.option("--noise", default="0", show_default=True, help="Noise level: fraction (0.05) or percentage (5%).")
+@click.option("--noise", default=None, help="Noise level: fraction (0.05) or percentage (5%) [default: 0, or the --sensors file's].")
+@click.option("--sensors", "sensors", default=None, type=click.Path(dir_okay=False, path_type=str),
+              help="Sensor-spec TOML: noise_level, rate_hz, [biases], [scale_factors], [delays_s], [quantization], [colored].")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed.")
 @click.option("--duration", type=float, required=True, help="Flight length, s.")
 @click.option("--rate", type=float, default=50.0, show_default=True, help="Log sample rate, Hz.")
@@ -52,7 +54,7 @@ def _turbulence(text: str | None) -> str | float | None:
 @click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False, path_type=str),
               help="Log file to write (the truth goes to FILE.truth.json).")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
-def simulate_cmd(aircraft: str, input_spec: str, noise: str, seed: int, duration: float, rate: float,
+def simulate_cmd(aircraft: str, input_spec: str, noise: str | None, sensors: str | None, seed: int, duration: float, rate: float,
                  fmt: str | None, fidelity: str, turbulence: str | None, failure: str, output: str,
                  overwrite: bool) -> None:
     """Simulate a flight of a reference aircraft and write FILE with FILE.truth.json (the known truth)."""
@@ -62,7 +64,8 @@ def simulate_cmd(aircraft: str, input_spec: str, noise: str, seed: int, duration
         raise ConfigError(f"--rate must be positive, got {rate}")
     result, log, truth = simulate_to_file(
         output, aircraft, input_spec or None, duration, format=fmt, overwrite=overwrite,
-        dt=1.0 / rate, fidelity=fidelity, noise=_noise_level(noise), seed=seed, failures=failure,
+        sensors=sensors, dt=1.0 / rate, fidelity=fidelity,
+        noise=None if noise is None else _noise_level(noise), seed=seed, failures=failure,
         turbulence=_turbulence(turbulence),
     )
     f = result.flight

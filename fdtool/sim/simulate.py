@@ -384,6 +384,29 @@ def write_simulation(result: SimResult, path: str | Path, format: str | None = N
     return Path(log), truth_path
 
 
+def load_sensor_spec(path: str | Path, noise_level: float | None = None) -> Any:
+    """A :class:`~fdtool.sim.sensors.SensorSpec` from a TOML file (a ``[sensors]`` table or top-level keys).
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML file, e.g. ``noise_level = 0.05`` and ``[sensors.biases] q = 0.002``.
+    noise_level : float, optional
+        Overrides the file's ``noise_level`` (fraction).
+    """
+    import dataclasses
+
+    from .._toml import load_toml
+    from .sensors import SensorSpec
+
+    d = load_toml(path, "sensor spec")
+    table = d.get("sensors", d)
+    spec = SensorSpec.from_dict(table, where=f"{path}: [sensors]" if "sensors" in d else str(path))
+    if noise_level is not None:
+        spec = dataclasses.replace(spec, noise_level=float(noise_level))
+    return spec
+
+
 def simulate_to_file(
     path: str | Path,
     aircraft: AircraftConfig | str | Path,
@@ -391,6 +414,7 @@ def simulate_to_file(
     duration_s: float,
     format: str | None = None,  # noqa: A002
     overwrite: bool = False,
+    sensors: str | Path | None = None,
     **options: Any,
 ) -> tuple[SimResult, Path, Path]:
     """Simulate a flight and write it with its truth file (what ``fdtool simulate`` does).
@@ -409,6 +433,9 @@ def simulate_to_file(
         Output format (default from the suffix).
     overwrite : bool
         Replace existing outputs.
+    sensors : str or Path, optional
+        Sensor-spec TOML (:func:`load_sensor_spec`); a numeric ``noise`` option
+        overrides its noise level.
 
     Returns
     -------
@@ -428,6 +455,11 @@ def simulate_to_file(
     if p.is_dir():
         raise ConfigError(f"{p} is a directory, not a file")
     options.setdefault("flight_id", p.name.split(".")[0])
+    if sensors is not None:
+        level = options.get("noise")
+        if level is not None and not isinstance(level, (int, float)):
+            raise ConfigError("give either a sensor-spec file or a SensorSpec as noise, not both")
+        options["noise"] = load_sensor_spec(sensors, level)
     result = simulate_flight(aircraft, inputs, duration_s, **options)
     log, truth = write_simulation(result, p, format=format, overwrite=overwrite)
     return result, log, truth

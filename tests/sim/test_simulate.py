@@ -217,3 +217,17 @@ def test_sample_script_regenerates_the_same_bytes(repo_dir, tmp_path) -> None:
     old = json.loads((repo_dir / "sample_data" / "b747_lateral.csv.truth.json").read_text())
     for key in ("seed", "maneuvers", "channels", "dimensional", "derivatives"):
         assert new[key] == old[key], key
+
+
+def test_cli_sensor_spec_file(tmp_path) -> None:
+    (tmp_path / "sens.toml").write_text("[sensors]\nnoise_level = 0.01\n[sensors.biases]\nq = 0.002\n"
+                                        "[sensors.delays_s]\nalpha = 0.04\n")
+    r = _run([*CLI[:-4], "--sensors", "sens.toml", "--duration", "3", "-o", "f.parquet"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    truth = json.loads((tmp_path / "f.parquet.truth.json").read_text())
+    assert truth["noise"]["noise_level"] == 0.05  # --noise 5% overrides the file's level
+    assert truth["instrument_errors"]["biases"] == {"q": 0.002}
+    assert truth["instrument_errors"]["delays_s"] == {"alpha": 0.04}
+    (tmp_path / "bad.toml").write_text("[sensors]\nnoise = 0.01\n")
+    r = _run([*CLI, "--sensors", "bad.toml", "-o", "g.csv"], tmp_path)
+    assert r.returncode == 2 and "unknown key" in r.stderr and "bad.toml" in r.stderr
