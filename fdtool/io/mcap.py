@@ -53,7 +53,8 @@ import numpy as np
 
 from ..errors import DataQualityWarning, ReaderError
 from ..flight import FlightData
-from ._common import EPOCH_NS_MIN, RawChannel, build_flight, check_time, lazy_import, require_file, sha256_file
+from ._common import (EPOCH_NS_MIN, RawChannel, build_flight, check_time, lazy_import, require_file, sha256_file,
+                      stdout_to_stderr)
 
 MAGIC = b"\x89MCAP0\r\n"
 _OP_CHUNK = 0x06
@@ -296,16 +297,38 @@ class _Collected:
         return self.blobs
 
 
-def _gather(cb: bytes, cbuf: np.ndarray, offs: np.ndarray, encoding: str, col: _Collected) -> None:
-    """Append the messages at chunk offsets ``offs`` to ``col``."""
+_MSG_DTYPE = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"),
+                       ("log_time", "<u8"), ("publish_time", "<u8")])  # packed: 31 bytes
+
+
+def _gather(cb: bytes, cbuf: np.ndarray, offs: np.ndarray, encoding: str, col: _Collected,
+            cid: int, index_times: np.ndarray | None) -> np.ndarray:
+    """Append the messages at chunk offsets ``offs`` to ``col``; return their log times (int64 ns).
+
+    The message records' own headers (inside the CRC-checked chunk) are read in one
+    gather and checked against the MessageIndex (which no CRC covers): opcode,
+    channel id and log time must agree.
+    """
     if offs.size == 0:
-        return
-    if int(offs.max()) + _MSG_HEAD > cbuf.size:
+        return np.empty(0, np.int64)
+    if int(offs.min()) < 0 or int(offs.max()) + _MSG_HEAD > cbuf.size:
         raise ReaderError("message index points past the end of its chunk")
-    lens = np.ascontiguousarray(cbuf[offs[:, None] + np.arange(1, 9)]).view("<u8").ravel().astype(np.int64) - (_MSG_HEAD - 9)
+    head = np.ascontiguousarray(cbuf[offs[:, None] + np.arange(_MSG_HEAD)]).view(_MSG_DTYPE).ravel()
+    if np.any(head["op"] != _OP_MESSAGE) or np.any(head["channel"] != cid):
+        raise ReaderError("message index does not point at messages of its channel")
+    lt = head["log_time"].astype(np.int64)
+    if index_times is not None and not np.array_equal(lt, index_times.astype(np.int64)):
+        raise ReaderError("message index log times do not match the messages")
+    lens = head["length"].astype(np.int64) - (_MSG_HEAD - 9)
     starts = offs.astype(np.int64) + _MSG_HEAD
     if np.any(lens < 0) or int((starts + lens).max()) > cbuf.size:
         raise ReaderError("message runs past the end of its chunk")
+    _append(cb, cbuf, starts, lens, encoding, col)
+    return lt
+
+
+def _append(cb: bytes, cbuf: np.ndarray, starts: np.ndarray, lens: np.ndarray, encoding: str, col: _Collected) -> None:
+    """Store payloads (``starts``, ``lens`` in the chunk) the way the channel's decoder wants them."""
     if encoding == "json":
         col.json_parts.append(b",".join([cb[s:s + n] for s, n in zip(starts.tolist(), lens.tolist())]))
         return
@@ -363,12 +386,17 @@ def _decode_cdr_fixed(col: _Collected, schema: Any, where: str) -> tuple[dict[st
 
 def _generic_decoder(schema: Any, channel: Any, where: str) -> Any:
     enc = channel.message_encoding
-    if enc == "cdr":
-        mod = lazy_import("mcap_ros2.decoder", "ros2", where, "ROS 2 CDR messages that are not of a fixed layout")
-        fn = mod.DecoderFactory().decoder_for(enc, schema)
-    elif enc == "protobuf":
-        mod = lazy_import("mcap_protobuf.decoder", "protobuf", where, "protobuf MCAP messages")
-        fn = mod.DecoderFactory().decoder_for(enc, schema)
+    if enc in ("cdr", "protobuf"):
+        if enc == "cdr":
+            mod = lazy_import("mcap_ros2.decoder", "ros2", where, "ROS 2 CDR messages that are not of a fixed layout")
+        else:
+            mod = lazy_import("mcap_protobuf.decoder", "protobuf", where, "protobuf MCAP messages")
+        try:
+            with stdout_to_stderr():  # mcap_ros2's msgdef parser prints its complaints
+                fn = mod.DecoderFactory().decoder_for(enc, schema)
+        except Exception as e:  # the decoders raise their own errors on a schema they cannot parse
+            raise ReaderError(f"{where}: topic {channel.topic!r}: cannot parse its {getattr(schema, 'encoding', '')} "
+                              f"schema {getattr(schema, 'name', '')!r} ({type(e).__name__}: {e})") from None
     elif enc == "json":
         fn = _json_loads()
     else:
@@ -470,19 +498,25 @@ def read_mcap(
     try:
         if src.size < len(MAGIC) or src.mm[: len(MAGIC)] != MAGIC:
             raise ReaderError(f"{where}: not an MCAP file (bad magic)")
+        if validate_crc:
+            _check_file_crcs(src)
         summary, header, file_meta = _summary(src)
-        if fast and summary is not None and summary.chunk_indexes:
-            collected, channels, schemas, how = _collect_indexed(src, summary, want, validate_crc)
-        else:
-            collected, channels, schemas, how, header, file_meta = _collect_library(p, want, validate_crc)
         raw: list[RawChannel] = []
         topics_meta: dict[str, Any] = {}
-        for cid, col in sorted(collected.items()):  # channel-id order, whichever path
-            ch = channels[cid]
-            schema = schemas.get(ch.schema_id)
-            cols, text, used = _channel_columns(col, schema, ch, where)
-            log_ns = np.concatenate(col.log_times).astype(np.int64) if col.log_times else np.empty(0, np.int64)
-            raw.extend(_topic_channels(ch, cols, text, log_ns, time_source, where, topics_meta, schema, used))
+        try:
+            if fast and summary is not None and summary.chunk_indexes:
+                collected, channels, schemas, how = _collect_indexed(src, summary, want, validate_crc)
+            else:
+                collected, channels, schemas, how, header, file_meta = _collect_library(p, want, validate_crc)
+            for cid, col in sorted(collected.items()):  # channel-id order, whichever path
+                ch = channels[cid]
+                schema = schemas.get(ch.schema_id)
+                cols, text, used = _channel_columns(col, schema, ch, where)
+                log_ns = np.concatenate(col.log_times).astype(np.int64) if col.log_times else np.empty(0, np.int64)
+                raw.extend(_topic_channels(ch, cols, text, log_ns, time_source, where, topics_meta, schema, used))
+        except (IndexError, KeyError, ValueError, OverflowError, struct.error) as e:
+            # a corrupt summary or index that passed the checks above (offsets, counts, text)
+            raise ReaderError(f"{where}: corrupt MCAP ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None
     finally:
         src.close()
     if not raw:
@@ -497,6 +531,29 @@ def read_mcap(
                         epoch=t0 >= EPOCH_NS_MIN, extras=extras,
                         options={"time_source": time_source, "topics": sorted(want) if want else None,
                                  "validate_crc": validate_crc, "fast": fast})
+
+
+def _check_file_crcs(src: _Source) -> None:
+    """Check the summary CRC (footer) and the data-section CRC (DataEnd) when the writer set them.
+
+    The chunk CRCs cover message payloads only; schemas, channels, the summary and
+    the MessageIndex records are covered by these two.  A file without a valid
+    footer (truncated) is left to the reader that follows.
+    """
+    foot_at = src.size - len(MAGIC) - 29
+    if foot_at < len(MAGIC) or src.mm[src.size - len(MAGIC):] != MAGIC:
+        return
+    op, _ln, summary_start, _sos, summary_crc = struct.unpack_from("<BQQQI", src.mm, foot_at)
+    if op != 0x02:
+        return
+    if summary_start and summary_crc:
+        if summary_start > foot_at or zlib.crc32(src.mm[summary_start: src.size - len(MAGIC) - 4]) != summary_crc:
+            raise ReaderError(f"{src.path}: bad CRC of the MCAP summary section")
+    data_end = (summary_start or foot_at) - 13
+    if data_end > len(MAGIC) and src.mm[data_end] == 0x0F:
+        (crc,) = struct.unpack_from("<I", src.mm, data_end + 9)
+        if crc and zlib.crc32(src.mm[:data_end]) != crc:
+            raise ReaderError(f"{src.path}: bad CRC of the MCAP data section")
 
 
 def _summary(src: _Source) -> tuple[Any, Any, dict[str, Any]]:
@@ -556,10 +613,10 @@ def _collect_indexed(src: _Source, summary: Any, want: set[str] | None, validate
             if ch is None:
                 continue
             try:
-                _gather(cb, cbuf, offs, ch.message_encoding, collected[cid])
+                lt = _gather(cb, cbuf, offs, ch.message_encoding, collected[cid], cid, lts if mio else None)
             except ReaderError as e:
                 raise ReaderError(f"{src.path}: corrupt MCAP chunk at byte {ci.chunk_start_offset} ({e})") from None
-            collected[cid].log_times.append(lts.astype(np.int64))
+            collected[cid].log_times.append(lt)
     return {cid: c for cid, c in collected.items() if c.log_times}, channels, schemas, how
 
 

@@ -203,3 +203,45 @@ def test_cli_subprocess_exit_2_without_traceback(tmp_path):
     assert "Traceback" not in res.stderr
     assert res.stdout == ""
     assert res.stderr.strip().count("\n") == 0 and str(p) in res.stderr
+
+
+def test_bad_summary_crc(tmp_path):
+    data = bytearray(_mcap(tmp_path).read_bytes())
+    # a byte inside the channel metadata of the summary section (the units JSON): only the summary CRC covers it
+    i = data.rindex(b'"units"') if b'"units"' in data else data.rindex(b"units")
+    data[i + 1] ^= 0x20
+    p = tmp_path / "summary.mcap"
+    p.write_bytes(bytes(data))
+    with pytest.raises(ReaderError, match="bad CRC of the MCAP summary") as e:
+        read(p)
+    assert str(p) in _one_line(e)
+
+
+@pytest.mark.parametrize("kind", ["json", "ros2"])
+def test_random_corruption_is_an_error_or_harmless(tmp_path, kind):
+    """Any flipped byte gives a one-line ReaderError or (padding, statistics) the same flight."""
+    import random
+    import warnings
+
+    path = _mcap(tmp_path) if kind == "json" else makers.make_ros2_mcap(tmp_path / "r.mcap", n=120)[0]
+    data = path.read_bytes()
+    good = read(path)
+    rnd = random.Random(42)
+    bad = tmp_path / "flipped.mcap"
+    for _ in range(120):
+        b = bytearray(data)
+        i = rnd.randrange(8, len(b))
+        b[i] ^= rnd.randrange(1, 256)
+        bad.write_bytes(bytes(b))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                f = read(bad)
+        except ReaderError as e:
+            assert "\n" not in str(e) and str(bad) in str(e)
+            continue
+        assert f.names == good.names, i
+        for c in good:
+            assert f[c.name].unit == c.unit, i
+            np.testing.assert_array_equal(f[c.name].values, c.values)
+            np.testing.assert_array_equal(f[c.name].time, c.time)
