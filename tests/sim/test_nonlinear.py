@@ -103,3 +103,35 @@ def test_updraft_raises_alpha_and_gust_roll_rate_acts_as_roll_damping() -> None:
 def test_lateral_only_model_cannot_trim() -> None:
     with pytest.raises(ConfigError, match="fidelity 'linear'"):
         trim(reference_config("b747"))
+
+
+def test_logged_channels_obey_the_rigid_body_kinematics() -> None:
+    """What compatibility checks rely on: u̇ = rv − qw + ax − g sinθ etc., Euler rates, NED velocity."""
+    from fdtool.sim.simulate import simulate_flight
+
+    r = simulate_flight("aerosonde", "de:doublet@1,width=0.5,amp=2;da:doublet@3,width=0.5,amp=3", 6.0,
+                        dt=0.01, fidelity="nonlinear")
+    f = r.true_flight
+    t = f.time
+    g = airframe(reference_config("aerosonde")).g
+    v = {n: f.values(n) for n in f.names}
+    dt = t[1] - t[0]
+
+    def integral(x: np.ndarray) -> np.ndarray:  # trapezoid ∫ x dt from 0 (robust to the input steps)
+        return np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * dt)])
+
+    udot = v["r"] * v["v"] - v["q"] * v["w"] + v["ax"] - g * np.sin(v["theta"])
+    wdot = v["q"] * v["u"] - v["p"] * v["v"] + v["az"] + g * np.cos(v["theta"]) * np.cos(v["phi"])
+    vdot = v["p"] * v["w"] - v["r"] * v["u"] + v["ay"] + g * np.cos(v["theta"]) * np.sin(v["phi"])
+    thdot = v["q"] * np.cos(v["phi"]) - v["r"] * np.sin(v["phi"])
+    for name, rate in (("u", udot), ("v", vdot), ("w", wdot), ("theta", thdot), ("pos_d", v["vd"])):
+        x = v[name] - v[name][0]
+        assert np.max(np.abs(integral(rate) - x)) < 2e-3 * np.max(np.abs(x)), name
+    # angular accelerations jump with each input step (control moments act at once), which the
+    # trapezoid smears over one sample: a looser bound
+    for name, rate in (("q", v["qdot"]), ("p", v["pdot"])):
+        x = v[name] - v[name][0]
+        assert np.max(np.abs(integral(rate) - x)) < 0.06 * np.max(np.abs(x)), name
+    assert np.allclose(v["V"], np.sqrt(v["u"] ** 2 + v["v"] ** 2 + v["w"] ** 2))
+    assert np.allclose(v["alpha"], np.arctan2(v["w"], v["u"]))
+    assert np.allclose(v["qbar"], 0.5 * v["rho"] * v["V"] ** 2)
