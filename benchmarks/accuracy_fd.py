@@ -40,7 +40,7 @@ from scipy import signal  # noqa: E402
 
 from fdtool.estimation.frequency import fit_frequency_domain  # noqa: E402
 from tests.estimation.test_frequency import (  # noqa: E402
-    F4_TRUTH, SEED_SIGMA, _coloured_problem, fit_f4, simulate_f4,
+    F4_TRUTH, SEED_SIGMA, _coloured_problem, _short_segments_problem, fit_f4, simulate_f4,
 )
 
 PARAMS = ("Z_alpha", "M_alpha", "M_q", "M_de")
@@ -89,6 +89,26 @@ def calibration(seeds: int) -> bool:
             ok &= 0.90 <= c <= 0.98
             print(f"{rho:>5.2f} {name:<6} {np.mean(se, axis=0)[i] / sc[i]:>7.2f} {np.mean(sec, axis=0)[i] / sc[i]:>8.2f} "
                   f"{c:>10.1%} {np.mean(np.array(covc)[:, i]):>11.1%}")
+    print()
+    Xs, theta, f = _short_segments_problem()
+    print(f"Short segments: three 3 s doublets at 50 Hz fitted together, white error, {seeds} seeds")
+    est, se, sec, cov, covc = [], [], [], [], []
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        ys = [X @ theta + 0.01 * rng.standard_normal(X.shape[0]) for X in Xs]
+        r = fit_frequency_domain(Xs, ys, 0.02, f, ["a", "q", "u"], emit_warnings=False)
+        ci = r.table.conf_int()
+        est.append(r.table.values)
+        se.append(r.table.stderr)
+        sec.append(r.table.stderr_conventional)
+        cov.append((ci[:, 0] <= theta) & (theta <= ci[:, 1]))
+        covc.append(np.abs(r.table.values - theta) <= r.table.t_quantile * r.table.stderr_conventional)
+    sc = np.std(est, axis=0, ddof=1)
+    for i, name in enumerate(("a", "q", "u")):
+        c = float(np.mean(np.array(cov)[:, i]))
+        ok &= 0.90 <= c <= 0.98
+        print(f"{'':>5} {name:<6} {np.mean(se, axis=0)[i] / sc[i]:>7.2f} {np.mean(sec, axis=0)[i] / sc[i]:>8.2f} "
+              f"{c:>10.1%} {np.mean(np.array(covc)[:, i]):>11.1%}   (dof {r.table.dof})")
     print()
     return ok
 

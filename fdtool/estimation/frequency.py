@@ -30,20 +30,26 @@ Standard errors.  Two covariances are reported:
   that value is kept as ``extra["stderr_seed_eq12"]``.  Either way the formula
   assumes the ``2M`` real residuals are independent and equally scattered, which
   fails in two ways in practice: frequencies spaced closer than ``1/T`` have
-  correlated transforms (the default 0.02 Hz spacing over a 15 s maneuver
-  oversamples ~3×, making the conventional σ too small by ~√3), and the
-  equation error is coloured (the transform of ``ż`` carries ``jω`` times the
-  measurement noise, so the residual spectrum rises like ω²).
+  correlated transforms (the default 0.02 Hz spacing over a 20 s maneuver
+  oversamples 2.5×, and the conventional σ comes out too small by about √2.5),
+  and the equation error is coloured (the transform of ``ż`` carries ``jω``
+  times the measurement noise, so the residual spectrum rises like ω² and the
+  band-average ``s²`` overstates the noise where the information is).  The two
+  errors can cancel by accident (seed 000's F-4 case) or not (short maneuvers:
+  several times too small).
 * ``colored`` (default): a sandwich ``G Aᵀ Σ_E A G`` with ``Σ_E`` the covariance
   of the transformed residuals of a stationary equation error with spectrum
   ``S(ω)``: ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and
   ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)`` with the Dirichlet kernel
   ``D(Δω) = dt Σ_i e^{−jΔω t_i}``.  ``S`` is estimated from ``|ê_k|²/T`` smoothed
-  over ``±3/T`` Hz, and scaled so that the expected residual sum of squares
-  ``tr((I − H) Σ_E)`` equals the observed one (the degrees-of-freedom
-  correction).  This is the frequency-domain counterpart of the coloured-residual
-  correction of the time-domain method; the residual degrees of freedom are
-  Satterthwaite's ``tr(RΣ)² / tr((RΣ)²)``.
+  over ``±3/T`` Hz, corrected for what the fit absorbs (the expected smoothed
+  residual spectrum ``diag(R Σ_E(S) R)``, ``R = I − H``, is made to match the
+  observed one) and scaled so that ``tr(R Σ_E) = Σ|ê|²``.  This is the
+  frequency-domain counterpart of the coloured-residual correction of the
+  time-domain method; the residual degrees of freedom are Satterthwaite's
+  ``tr(RΣ)² / tr((RΣ)²)`` (the table's ``dof``).  Checked by Monte Carlo in
+  ``benchmarks/accuracy_fd.py``: σ within 10 % of the scatter and 94–97 %
+  coverage of the 95 % intervals with white and AR(1) residuals.
 """
 
 from __future__ import annotations

@@ -360,3 +360,31 @@ def test_post_failure_split_stabilator(repo_dir) -> None:
     with pytest.raises(EstimationError, match="'L_de_left' has no content"):
         fit_state_space_row(cols(["beta", "p", "r", "phi"]), u, fl.dt, f, ["beta", "p", "r", "phi"],
                             ["de_left", "de_right"], "p", emit_warnings=False)
+
+
+def _short_segments_problem() -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Three 3 s doublet segments at 50 Hz (frequencies 0.02 Hz apart: ~17× oversampled)."""
+    dt, n = 0.02, 150
+    u = np.zeros(n)
+    u[10:35], u[35:60] = 1, -1
+    b, a = signal.butter(2, 1.0, fs=1 / dt)
+    a1 = signal.lfilter(b, a, u)
+    X1 = np.column_stack([a1, np.gradient(a1, dt), u])
+    return [X1 * (1 + 0.3 * k) for k in range(3)], np.array([-0.4, -0.27, -0.58]), frequency_grid(0.1, 2.0, 0.02)
+
+
+def test_colored_stderr_short_segments() -> None:
+    Xs, theta, f = _short_segments_problem()
+    est, se, se_c = [], [], []
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        ys = [X @ theta + 0.01 * rng.standard_normal(X.shape[0]) for X in Xs]
+        r = fit_frequency_domain(Xs, ys, 0.02, f, ["a", "q", "u"], emit_warnings=False)
+        est.append(r.table.values)
+        se.append(r.table.stderr)
+        se_c.append(r.table.stderr_conventional)
+    sd = np.std(est, axis=0, ddof=1)
+    ratio = np.mean(se, axis=0) / sd
+    assert np.all((ratio > 0.75) & (ratio < 1.3))  # 200 seeds: 0.96–0.99
+    assert np.all(np.mean(se_c, axis=0) / sd < 0.4)  # conventional: ~4× too small
+    assert 10 < r.table.dof < 100  # ~ 2 × band × duration per segment, not 2M
