@@ -452,8 +452,8 @@ def _segment_features(view: _FlightView, spec: AxisSpec, i0: int, i1: int, s: Ma
         max_corr, corr_sum, cond, worst = 0.0, 0.0, (1.0 if used else math.inf), ""
     ys = [c for c in responses]
     if ys and i1 - i0 >= 8:
-        Y = np.column_stack([view.x(c) for c in ys])
-        freqs, exc = excess_spectrum(Y, np.array([i0]), i1 - i0, view.fs, np.array([view.noise(c) for c in ys]))
+        Y = np.column_stack([view.x(c)[i0:i1] for c in ys])
+        freqs, exc = excess_spectrum(Y, np.array([0]), i1 - i0, view.fs, np.array([view.noise(c) for c in ys]))
         dom, frac, tot = (float(v[0]) for v in band_content(freqs, exc, s.band_hz))
     else:
         dom = frac = tot = 0.0

@@ -62,6 +62,10 @@ def noise_std(x: np.ndarray, order: int = 3) -> float:
     if x.size < order + 3:
         return 0.0
     d = np.abs(np.diff(x, n=order))
+    if d.size > 200_000:
+        # a spread-out subsample gives the same median to well under 1 % and
+        # keeps the whole-flight estimate cheap (hour-long flights)
+        d = d[:: d.size // 100_000]
     med = float(np.median(d))
     if med > 0:
         return 1.4826 * med / float(_DIFF_GAIN[order])
@@ -84,7 +88,7 @@ def noise_floor(x: np.ndarray, sigma: float) -> float:
         Noise standard deviation from :func:`noise_std`, unit of ``x``.
     """
     x = np.asarray(x, dtype=np.float64)
-    span = float(np.nanmax(x) - np.nanmin(x)) if x.size else 0.0
+    span = float(np.ptp(x)) if x.size else 0.0
     # the absolute floor keeps σ² representable (SI units: 1e-12 rad is nothing)
     return max(float(sigma), 1e-6 * span, 1e-12)
 
@@ -188,7 +192,7 @@ def trim_reference(mean_b: np.ndarray, B: np.ndarray, m: int, k: int) -> np.ndar
     nw = nb - m + 1
     if nw < 1:
         return np.empty((0, B.shape[2]))
-    med_b = np.median(B, axis=1)                          # (nb, c)
+    med_b = mean_b                                         # block means: cheap, and the median over k of them is robust
     k = min(k, nb)
     from numpy.lib.stride_tricks import sliding_window_view
 
@@ -196,7 +200,12 @@ def trim_reference(mean_b: np.ndarray, B: np.ndarray, m: int, k: int) -> np.ndar
     # flight so that every trim is the median of k real blocks
     first = np.clip(np.arange(nw) + m // 2 - k // 2, 0, nb - k)
     V = sliding_window_view(med_b, k, axis=0)              # (nb - k + 1, c, k)
-    return np.median(V[first], axis=2)
+    # the trim moves on the scale of k blocks: evaluate it every k/8 windows and
+    # hold it in between (the medians are the scan's costliest reduction)
+    hold = max(1, k // 8)
+    at = np.arange(0, nw, hold)
+    coarse = np.median(V[first[at]], axis=2)
+    return coarse[np.minimum(np.arange(nw) // hold, at.size - 1)]
 
 
 def correlation(cov: np.ndarray, excited: np.ndarray | None = None) -> np.ndarray:
@@ -304,21 +313,30 @@ def excess_spectrum(Y: np.ndarray, starts: np.ndarray, win_n: int, fs: float,
         Excess power, noise-power units, ≥ 0 (DC set to 0).
     """
     from numpy.lib.stride_tricks import sliding_window_view
+    from scipy import fft as sfft
 
     freqs = np.fft.rfftfreq(win_n, 1.0 / fs)
     nw = starts.size
     out = np.zeros((nw, freqs.size))
     if nw == 0:
         return freqs, out
-    taper = np.hanning(win_n + 2)[1:-1]
-    norm = float(np.sum(taper**2))
+    # single precision is ample for a power ratio and halves the memory traffic
+    taper = np.hanning(win_n + 2)[1:-1].astype(np.float32)
+    inv_norm = np.float32(1.0 / float(np.sum(taper.astype(np.float64) ** 2)))
     for c in range(Y.shape[1]):
-        V = sliding_window_view(Y[:, c], win_n)
+        # scaled by 1/σ first, so that white noise has unit power in every bin
+        y = (Y[:, c] * (1.0 / sigma[c])).astype(np.float32)
+        V = sliding_window_view(y, win_n)
         for a in range(0, nw, chunk):
             W = V[starts[a:a + chunk]]
             W = (W - W.mean(axis=1, keepdims=True)) * taper
-            P = np.abs(np.fft.rfft(W, axis=1)) ** 2 / (norm * sigma[c] ** 2)
-            out[a:a + chunk] += np.maximum(P - 1.0, 0.0)
+            F = sfft.rfft(W, axis=1, overwrite_x=True)
+            P = F.real * F.real
+            P += F.imag * F.imag
+            P *= inv_norm
+            P -= 1.0
+            np.maximum(P, 0.0, out=P)
+            out[a:a + chunk] += P
     out[:, 0] = 0.0
     return freqs, out
 
@@ -426,6 +444,7 @@ def window_features(
     snr_excited: float = 3.0,
     noise: Mapping[str, float] | None = None,
     trim_s: float = 20.0,
+    spectral_stride: int | None = None,
 ) -> WindowFeatures:
     """All window features of one axis in one pass.
 
@@ -455,6 +474,10 @@ def window_features(
         Noise σ per channel; estimated with :func:`noise_std` when missing.
     trim_s : float
         Span of the running median that gives the trim, s.
+    spectral_stride : int, optional
+        Spectra are computed every this many windows (default: half a window,
+        i.e. 50 % overlap as in Welch's method) and each window takes the
+        nearest one's.
 
     Returns
     -------
@@ -468,12 +491,15 @@ def window_features(
     step_n, m = window_layout(n, fs, window_s, step_s)
     win_n = step_n * m
     X = np.column_stack([np.asarray(signals[c], dtype=np.float64) for c in names]) if names else np.empty((n, 0))
-    # centre by the median so block means stay small relative to the excursions
-    X = X - np.median(X, axis=0) if n else X
+    # centre so that block sums stay small relative to the excursions
+    X = X - X.mean(axis=0) if n else X
     sig = {}
     for i, c in enumerate(names):
-        s = noise.get(c) if noise and c in noise else noise_std(X[:, i])
-        sig[c] = noise_floor(X[:, i], float(s))
+        if noise and c in noise and noise[c] > 0:
+            sig[c] = float(noise[c])  # the caller's (already floored) estimate
+        else:
+            col = np.ascontiguousarray(X[:, i])
+            sig[c] = noise_floor(col, noise_std(col))
     mean_b, css_b = block_moments(X, step_n)
     mean_w, cov_w = window_moments(mean_b, css_b, step_n, m)
     nw = mean_w.shape[0]
@@ -484,8 +510,10 @@ def window_features(
 
     nb = mean_b.shape[0]
     B = X[: nb * step_n].reshape(nb, step_n, len(names))
-    bmax = sliding_window_view(B.max(axis=1), m, axis=0).max(axis=2) if nw else np.empty((0, len(names)))
-    bmin = sliding_window_view(B.min(axis=1), m, axis=0).min(axis=2) if nw else np.empty((0, len(names)))
+    # channel-major copy: the block extremes then reduce over contiguous memory
+    BT = np.ascontiguousarray(X[: nb * step_n].T).reshape(len(names), nb, step_n)
+    bmax = sliding_window_view(BT.max(axis=2).T, m, axis=0).max(axis=2) if nw else np.empty((0, len(names)))
+    bmin = sliding_window_view(BT.min(axis=2).T, m, axis=0).min(axis=2) if nw else np.empty((0, len(names)))
     trim = trim_reference(mean_b, B, m, max(m, int(round(trim_s * fs / step_n))))
     snr, snr_peak = {}, {}
     for i, c in enumerate(names):
@@ -517,8 +545,15 @@ def window_features(
         cond = np.ones(nw)
     yidx = [names.index(c) for c in responses]
     if yidx and nw:
-        freqs, exc = excess_spectrum(X[:, yidx], starts, win_n, fs, np.array([sig[c] for c in responses]))
-        dom, frac, tot = band_content(freqs, exc, band_hz)
+        # spectra every `stride` windows (half a window: 50 % overlap, as Welch),
+        # each window taking the nearest one's: the band content changes slowly
+        # and the FFTs are most of the cost of the scan
+        stride = max(1, m // 2) if spectral_stride is None else max(1, int(spectral_stride))
+        at = np.arange(0, nw, stride)
+        freqs, exc = excess_spectrum(X[:, yidx], starts[at], win_n, fs, np.array([sig[c] for c in responses]))
+        dom_s, frac_s, tot_s = band_content(freqs, exc, band_hz)
+        near = np.minimum(np.rint(np.arange(nw) / stride).astype(int), at.size - 1)
+        dom, frac, tot = dom_s[near], frac_s[near], tot_s[near]
     else:
         dom = frac = tot = zeros
     return WindowFeatures(
