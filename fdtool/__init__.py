@@ -42,9 +42,17 @@ def identify(path: "str | os.PathLike[str]", aircraft: "AircraftConfig | str | o
     return _identify(path, aircraft, settings, out_dir, **kw)
 
 
+def detect_maneuvers(flight: "FlightData", aircraft: "AircraftConfig | None" = None,
+                     settings: "object | None" = None) -> "list":
+    """Find and rate the maneuvers of a uniform canonical flight (see :func:`fdtool.maneuvers.detect_maneuvers`)."""
+    from .maneuvers import detect_maneuvers as _detect
+
+    return _detect(flight, aircraft, settings)
+
+
 __all__ = [
     "AircraftConfig", "Sensor", "load_aircraft", "CANONICAL", "ChannelMap", "ChannelSpec", "apply_mapping",
     "ConfigError", "ConvergenceWarning", "DataQualityWarning", "EstimationError", "FdtoolError", "FdtoolWarning",
     "IdentifiabilityWarning", "MappingError", "ReaderError", "Channel", "FlightData", "ProcessingStep",
-    "Settings", "read", "identify", "__version__",
+    "Settings", "read", "identify", "detect_maneuvers", "__version__",
 ]
