@@ -29,7 +29,7 @@ from ..errors import ConfigError, EstimationError
 __all__ = ["fourier_transform", "assemble_transform", "quadrature_weights", "METHODS", "END_CORRECTIONS"]
 
 METHODS = ("chirpz", "direct")
-END_CORRECTIONS = ("cubic", "trapezoid", "none")
+END_CORRECTIONS = ("cubic", "trapezoid", "none", "zoh")
 
 # Below this |θ| the closed-form weights lose digits to cancellation (they divide
 # by θ⁴), so their Taylor series are used instead.  With 80-bit long doubles the
@@ -156,7 +156,11 @@ def fourier_transform(x: np.ndarray | Sequence[float], dt: float, freqs_hz: np.n
         ``True``/``"cubic"``: the integral of the cubic interpolant (error
         O(dt⁴) for smooth signals, Numerical Recipes eq. 13.9.14);
         ``"trapezoid"``: of the linear interpolant (O(dt²));
-        ``False``/``"none"``: the plain sum ``dt Σ_{i<N} x_i e^{−jωt_i}`` of seed 000 eq. 4.
+        ``False``/``"none"``: the plain sum ``dt Σ_{i<N} x_i e^{−jωt_i}`` of seed 000 eq. 4;
+        ``"zoh"``: the exact integral of the zero-order-hold signal (``x_i`` held over
+        ``[t_i, t_{i+1})``), for inputs that really are held between samples —
+        simulated or digitally commanded steps.  Treating such a signal as smooth
+        shifts it by dt/2 in time and biases the control derivatives.
 
     Returns
     -------
@@ -233,6 +237,12 @@ def assemble_transform(s: np.ndarray, head: np.ndarray, tail: np.ndarray, n: int
     """
     if corr == "none":
         return dt * s
+    if corr == "zoh":
+        # x(t) = x_i on [t_i, t_i + dt): ∫ = Σ_{i<n−1} x_i e^{−jθi} (1 − e^{−jθ})/(jω), and
+        # (1 − e^{−jθ})/(jθ) = e^{−jθ/2} sinc(θ/2) is evaluated without cancellation.
+        s_hold = s - tail[0][None, :] * np.exp(-1j * theta * (n - 1))[:, None]
+        factor = np.exp(-0.5j * theta) * np.sinc(theta / (2 * np.pi))
+        return dt * factor[:, None] * s_hold
     W, alpha = _cubic_weights(theta) if corr == "cubic" else _trapezoid_weights(theta)
     # The NR weights are for the kernel e^{+iωt}; for e^{−iωt} they are conjugated
     # (W is even in θ, the real parts of α are even and the imaginary parts odd).

@@ -284,7 +284,7 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
 
 def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_segs: list[np.ndarray] | None,
                         dt: float, freqs_hz: np.ndarray, boundary: str, method: str,
-                        end_correction: bool | str) -> list[_SegmentFT]:
+                        end_correction: bool | str, zoh: np.ndarray | None = None) -> list[_SegmentFT]:
     omega = 2 * np.pi * freqs_hz
     out = []
     for i, (Xs, ys) in enumerate(zip(X_segs, y_segs)):
@@ -296,6 +296,9 @@ def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_se
             raise EstimationError(f"frequency-domain fit: segment {i} has {n} samples; at least 8 are needed")
         # Removing the means eliminates a bias exactly (see the module notes).
         FX = fourier_transform(Xs - Xs.mean(axis=0), dt, freqs_hz, method, end_correction)
+        if zoh is not None and np.any(zoh):
+            Xh = Xs[:, zoh]
+            FX[:, zoh] = fourier_transform(Xh - Xh.mean(axis=0), dt, freqs_hz, method, "zoh")
         FY = fourier_transform(ys - ys.mean(), dt, freqs_hz, method, end_correction)
         G = np.zeros((freqs_hz.size, 0), dtype=complex)
         if z_segs is not None:
@@ -340,6 +343,15 @@ def _check_common(freqs_hz: Any, dt: float, names: Sequence[str], p: int, bounda
     if len(names) != p:
         raise EstimationError(f"frequency-domain fit: {len(names)} names for {p} regressors")
     return f
+
+
+def _zoh_mask(zoh: Sequence[bool] | None, p: int) -> np.ndarray | None:
+    if zoh is None:
+        return None
+    mask = np.asarray(zoh, dtype=bool)
+    if mask.shape != (p,):
+        raise EstimationError(f"frequency-domain fit: zoh must have one flag per regressor ({p}), got {mask.shape}")
+    return mask
 
 
 def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[str] | None, model: str,
@@ -401,7 +413,7 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
                          y_dot_of: np.ndarray | Sequence[np.ndarray] | None = None, boundary: str = "estimate",
                          cov_type: str = "colored", segment_times: Sequence[tuple[float, float]] = (),
                          method: str = "chirpz", end_correction: bool | str = True,
-                         emit_warnings: bool = True) -> EstimationResult:
+                         zoh: Sequence[bool] | None = None, emit_warnings: bool = True) -> EstimationResult:
     """Frequency-domain equation-error fit of ``y (+ ż) = X θ`` (bias removed).
 
     Parameters
@@ -437,6 +449,10 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
         Time ranges of the segments, s (recorded in the result).
     method, end_correction
         Passed to :func:`fdtool.dsp.fourier.fourier_transform`.
+    zoh : sequence of bool, optional
+        Per regressor: True where the signal is held constant between samples
+        (a simulated or digitally commanded input with steps), transformed as
+        such (``end_correction="zoh"``) instead of as a smooth signal.
     emit_warnings : bool
         Issue :class:`IdentifiabilityWarning` for the result's warnings.
 
@@ -469,7 +485,8 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
     f = _check_common(freqs_hz, dt, names, p, boundary, cov_type, confidence)
     if units is not None and len(units) != p:
         raise EstimationError(f"frequency-domain fit: {len(units)} units for {p} parameters")
-    segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction)
+    zoh_mask = _zoh_mask(zoh, p)
+    segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction, zoh_mask)
     sol = _solve(segs, f, p, names)
     return _build_result(sol, names, units, model, confidence, cov_type, f, len(segs), segment_times,
                          emit_warnings, extra={"boundary": boundary if z_segs is not None else "none"})
@@ -544,6 +561,13 @@ def state_row_problem(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Sequ
     return X_segs, y_segs, z_segs, names, units
 
 
+def input_zoh_mask(input_hold: str, regressors: Sequence[str], input_names: Sequence[str]) -> list[bool]:
+    """Per-regressor ZOH flags: the inputs when ``input_hold == "zoh"``."""
+    if input_hold not in ("smooth", "zoh"):
+        raise ConfigError(f"state-space row: input_hold must be 'smooth' or 'zoh', got {input_hold!r}")
+    return [input_hold == "zoh" and r in input_names for r in regressors]
+
+
 def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Sequence[np.ndarray], dt: float,
                         freqs_hz: np.ndarray | Sequence[float], state_names: Sequence[str],
                         input_names: Sequence[str], row: str, *, regressors: Sequence[str] | None = None,
@@ -551,7 +575,8 @@ def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Se
                         state_units: Sequence[str] | None = None, input_units: Sequence[str] | None = None,
                         confidence: float = 0.95, boundary: str = "estimate", cov_type: str = "colored",
                         segment_times: Sequence[tuple[float, float]] = (), method: str = "chirpz",
-                        end_correction: bool | str = True, emit_warnings: bool = True) -> EstimationResult:
+                        end_correction: bool | str = True, input_hold: str = "smooth",
+                        emit_warnings: bool = True) -> EstimationResult:
     """One row of ``ẋ = A x + B u`` in the frequency domain (seed 000 eqs. 1, 6, 8–12).
 
     ``jω X_k(ω) = Σ_j A_kj X_j(ω) + Σ_l B_kl U_l(ω)`` at the analysis frequencies;
@@ -583,6 +608,10 @@ def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Se
     state_units, input_units : sequence of str, optional
         Units of the columns (for the parameter units); default the canonical
         SI units of the names (``rad``, ``m/s``, ``rad/s``).
+    input_hold : {"smooth", "zoh"}
+        How the inputs behave between samples: ``smooth`` (measured surface
+        positions) or ``zoh`` (held steps, as a zero-order-hold simulation
+        produces; see ``zoh`` in :func:`fit_frequency_domain`).
     confidence, boundary, cov_type, segment_times, method, end_correction, emit_warnings
         As in :func:`fit_frequency_domain`.
 
@@ -600,8 +629,10 @@ def fit_state_space_row(x: np.ndarray | Sequence[np.ndarray], u: np.ndarray | Se
     """
     X_segs, y_segs, z_segs, names, units = state_row_problem(x, u, state_names, input_names, row, regressors,
                                                              prefix, state_units, input_units)
+    zoh = input_zoh_mask(input_hold, regressors if regressors is not None else list(state_names) + list(input_names),
+                         input_names)
     res = fit_frequency_domain(X_segs, y_segs, dt, freqs_hz, names, model=model or f"{row}_dot", units=units,
                                confidence=confidence, y_dot_of=z_segs, boundary=boundary, cov_type=cov_type,
                                segment_times=segment_times, method=method, end_correction=end_correction,
-                               emit_warnings=emit_warnings)
+                               zoh=zoh, emit_warnings=emit_warnings)
     return res

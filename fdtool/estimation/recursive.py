@@ -30,7 +30,7 @@ import pandas as pd
 
 from ..dsp.fourier import _discrete_sum, _end_correction_name, assemble_transform
 from ..errors import ConfigError, EstimationError
-from .frequency import _SegmentFT, _build_result, _check_common, _solve, state_row_problem
+from .frequency import _SegmentFT, _build_result, _check_common, _solve, _zoh_mask, input_zoh_mask, state_row_problem
 from .results import EstimationResult
 
 __all__ = ["EstimateHistory", "recursive_fd", "recursive_state_space_row"]
@@ -90,7 +90,8 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
                  names: Sequence[str], *, update_every: int = 25, y_dot_of: np.ndarray | None = None,
                  boundary: str = "estimate", model: str = "", units: Sequence[str] | None = None,
                  confidence: float = 0.95, cov_type: str = "colored", t0: float = 0.0,
-                 end_correction: bool | str = True, min_samples: int = 8) -> EstimateHistory:
+                 end_correction: bool | str = True, zoh: Sequence[bool] | None = None,
+                 min_samples: int = 8) -> EstimateHistory:
     """Estimate histories of ``y (+ ż) = X θ`` by the recursive Fourier transform.
 
     Parameters
@@ -110,7 +111,7 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
         ``update_every·dt`` s).
     y_dot_of : numpy.ndarray, shape (N,), optional
         Signal whose derivative is added to the output (``jω`` times its transform).
-    boundary, model, units, confidence, cov_type, end_correction
+    boundary, model, units, confidence, cov_type, end_correction, zoh
         As in :func:`fdtool.estimation.frequency.fit_frequency_domain`.
     t0 : float
         Time of the first sample, s (for ``times``).
@@ -144,6 +145,8 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
     if not (isinstance(update_every, (int, np.integer)) and update_every >= 1):
         raise ConfigError(f"recursive_fd: update_every must be a positive number of samples, got {update_every!r}")
     corr = _end_correction_name(end_correction)
+    zoh_mask = _zoh_mask(zoh, p)
+    zoh_idx = np.flatnonzero(zoh_mask) if zoh_mask is not None else np.zeros(0, dtype=int)
     theta = 2 * np.pi * f * dt
     omega = 2 * np.pi * f
     # Columns carried through the recursion: X, y, z (optional) and a constant (for the means).
@@ -164,7 +167,11 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
         S += _discrete_sum(block, theta, "direct") * np.exp(-1j * theta * done)[:, None]
         sums += block.sum(axis=0)
         done = n
-        raw = assemble_transform(S, data[:4], data[n - 1::-1][:4], n, theta, dt, corr)
+        head, tail = data[:4], data[n - 1::-1][:4]
+        raw = assemble_transform(S, head, tail, n, theta, dt, corr)
+        if zoh_idx.size:
+            raw[:, zoh_idx] = assemble_transform(S[:, zoh_idx], head[:, zoh_idx], tail[:, zoh_idx], n, theta, dt,
+                                                 "zoh")
         mean = sums / n
         F1 = raw[:, -1]
         Fc = raw[:, :-1] - np.outer(F1, mean[:-1])  # transforms of the mean-removed signals
@@ -213,7 +220,8 @@ def recursive_state_space_row(x: np.ndarray, u: np.ndarray, dt: float, freqs_hz:
                               state_units: Sequence[str] | None = None,
                               input_units: Sequence[str] | None = None, update_every: int = 25,
                               boundary: str = "estimate", confidence: float = 0.95, cov_type: str = "colored",
-                              t0: float = 0.0, end_correction: bool | str = True) -> EstimateHistory:
+                              t0: float = 0.0, end_correction: bool | str = True,
+                              input_hold: str = "smooth") -> EstimateHistory:
     """Estimate histories of one state-space row (e.g. ``M_alpha, M_q, M_de`` over a flight).
 
     Parameters are those of :func:`fdtool.estimation.frequency.fit_state_space_row`
@@ -223,6 +231,8 @@ def recursive_state_space_row(x: np.ndarray, u: np.ndarray, dt: float, freqs_hz:
                                                              prefix, state_units, input_units)
     if len(X_segs) != 1:
         raise EstimationError("recursive_state_space_row: one segment (the record in time order) is expected")
+    regs = regressors if regressors is not None else list(state_names) + list(input_names)
+    zoh = input_zoh_mask(input_hold, regs, input_names)
     return recursive_fd(X_segs[0], y_segs[0], dt, freqs_hz, names, update_every=update_every,
                         y_dot_of=z_segs[0], boundary=boundary, model=f"{row}_dot", units=units,
-                        confidence=confidence, cov_type=cov_type, t0=t0, end_correction=end_correction)
+                        confidence=confidence, cov_type=cov_type, t0=t0, end_correction=end_correction, zoh=zoh)

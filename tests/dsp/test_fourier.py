@@ -110,3 +110,20 @@ def test_bad_input() -> None:
         fourier_transform(np.ones(10), 0.1, [0.5], method="fft")
     with pytest.raises(ConfigError, match="end_correction"):
         fourier_transform(np.ones(10), 0.1, [0.5], end_correction="simpson")
+
+
+def test_zoh_transform_of_held_steps() -> None:
+    # A doublet held between samples: x = 1 on [1, 1.5), −1 on [1.5, 2), else 0.
+    t = np.arange(N) * DT
+    x = np.where((t >= 1.0 - 1e-9) & (t < 1.5 - 1e-9), 1.0, 0.0) - np.where((t >= 1.5 - 1e-9) & (t < 2.0 - 1e-9), 1.0, 0.0)
+
+    def box(a: float, b: float) -> np.ndarray:
+        return (np.exp(-1j * W * a) - np.exp(-1j * W * b)) / (1j * W)
+    exact = box(1.0, 1.5) - box(1.5, 2.0)
+    for method in ("chirpz", "direct"):
+        np.testing.assert_allclose(fourier_transform(x, DT, F, method=method, end_correction="zoh"), exact,
+                                   rtol=1e-10, atol=1e-13)
+    # Read as a smooth signal the same samples describe steps dt/2 earlier.
+    smooth = fourier_transform(x, DT, F)
+    shifted = box(1.0 - DT / 2, 1.5 - DT / 2) - box(1.5 - DT / 2, 2.0 - DT / 2)
+    assert np.max(np.abs(smooth - shifted)) < 0.05 * np.max(np.abs(smooth - exact))

@@ -388,3 +388,25 @@ def test_colored_stderr_short_segments() -> None:
     assert np.all((ratio > 0.75) & (ratio < 1.3))  # 200 seeds: 0.96–0.99
     assert np.all(np.mean(se_c, axis=0) / sd < 0.4)  # conventional: ~4× too small
     assert 10 < r.table.dof < 100  # ~ 2 × band × duration per segment, not 2M
+
+
+def test_zoh_inputs_of_fdtool_sim() -> None:
+    """fdtool.sim holds the controls between samples (zero-order hold): transformed as
+    held steps the q̇ row is exact; read as smooth signals the inputs lead by dt/2."""
+    from fdtool.sim import simulate_flight
+
+    r = simulate_flight("f4", "de:doublet@2,width=0.5,amp=2;de:doublet@8,width=0.5,amp=2", 15.0, dt=0.02,
+                        fidelity="linear", noise=0.0, seed=1)
+    F, truth = r.true_flight, r.truth["dimensional"]
+    x = np.column_stack([F.values(n) for n in ("alpha", "V", "q", "theta")])
+    u = F.values("de")[:, None]
+    kw = dict(regressors=["alpha", "V", "q", "de"], emit_warnings=False)
+    held = fit_state_space_row(x, u, F.dt, F_BAND, ["alpha", "V", "q", "theta"], ["de"], "q", input_hold="zoh", **kw)
+    smooth = fit_state_space_row(x, u, F.dt, F_BAND, ["alpha", "V", "q", "theta"], ["de"], "q", **kw)
+    for name in ("M_alpha", "M_q", "M_de"):
+        assert held.table.value(name) == pytest.approx(truth[name], rel=2e-3)
+    assert abs(smooth.table.value("M_q") / truth["M_q"] - 1) > 0.05
+    with pytest.raises(ConfigError, match="input_hold"):
+        fit_state_space_row(x, u, F.dt, F_BAND, ["alpha", "V", "q", "theta"], ["de"], "q", input_hold="foh", **kw)
+    with pytest.raises(EstimationError, match="zoh"):
+        fit_frequency_domain(x, u[:, 0], F.dt, F_BAND, ["a", "V", "q", "th"], zoh=[True])

@@ -96,3 +96,16 @@ def test_plot_estimate_history(tmp_path) -> None:
     assert lo < F4_TRUTH["M_alpha"] < hi
     fig.savefig(tmp_path / "history.png")
     assert (tmp_path / "history.png").stat().st_size > 1000
+
+
+def test_recursive_with_held_inputs_equals_batch() -> None:
+    rng = np.random.default_rng(8)
+    n = 600
+    u = np.repeat(rng.standard_normal(n // 20), 20)  # steps held between samples
+    X = np.column_stack([np.convolve(u, np.exp(-np.arange(50) * 0.05), "full")[:n] * 0.1, u])
+    y = X @ [0.5, -1.2] + 0.01 * rng.standard_normal(n)
+    f = frequency_grid(0.1, 2.0, 0.05)
+    h = recursive_fd(X, y, 0.02, f, ["a", "u"], update_every=97, zoh=[False, True])
+    b = fit_frequency_domain(X, y, 0.02, f, ["a", "u"], zoh=[False, True], emit_warnings=False)
+    np.testing.assert_allclose(h.values[-1], b.table.values, rtol=1e-9)
+    np.testing.assert_allclose(h.stderr[-1], b.table.stderr, rtol=1e-8)
