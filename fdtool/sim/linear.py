@@ -11,7 +11,10 @@ longitudinal states then stay at trim.
 
 The simulation is exact for inputs held over each internal step (zero-order
 hold: x_{k+1} = Φ x_k + Γ u_k with Φ = e^{AΔt}), the same hold the nonlinear
-model uses, so that the two agree for small inputs.
+model uses, so that the two agree for small inputs.  Turbulence enters through
+:func:`gust_matrix` (the states stay inertial; the logged air data are
+air-relative), failures through a model change with a constant term (the force
+and moment change of a surface at its trim deflection).
 """
 
 from __future__ import annotations
@@ -167,6 +170,51 @@ def build_state_space(
     return StateSpace(A, B, tr.condition, dict(tr.controls), coefs)
 
 
+GUSTS = ("u_g", "v_g", "w_g", "p_g")
+
+
+def gust_matrix(ac: AircraftConfig, ss: StateSpace, aero: Mapping[str, float] | None = None,
+                trim_result: object | None = None) -> np.ndarray:
+    """Input matrix (9×4) of the body-axis gusts ``u_g v_g w_g`` (m/s) and ``p_g`` (rad/s).
+
+    The linear states stay inertial (α, V, β of the velocity over the ground, as in
+    still air); the gusts enter the aerodynamics through the air-relative velocity
+    and the gust roll rate.  With a full aerodynamic model the matrix is the
+    derivative of the 6-DOF equations at trim with respect to the wind (central
+    differences of :func:`fdtool.sim.nonlinear.evaluate`: lift and drag turn
+    with the air-relative velocity, which no single derivative of the table
+    describes).  For a lateral-only model (B-747) it is −A[:, β]/V for ``v_g``
+    and the aerodynamic part of −A[:, p] for ``p_g``.
+    """
+    G = np.zeros((9, 4))
+    c = ss.condition
+    if not ss.longitudinal:
+        G[:7, 1] = -ss.A[:7, 4] / c.V_mps
+        G[:7, 3] = -ss.A[:7, 5]
+        G[4, 3] += math.sin(c.alpha_rad)  # the kinematic W0 p term of β̇ is not aerodynamic
+        return G
+    from .nonlinear import airframe, evaluate
+
+    tr = trim_result
+    af = airframe(ac)
+    a = dict(aero_derivatives(ac) if aero is None else aero)
+
+    def f(wind: np.ndarray) -> np.ndarray:
+        ev = evaluate(af, a, tr.x0, tr.controls, tr.thrust_N, tr.throttle, wind_b=tuple(wind[:3]), p_gust=wind[3])
+        x, xd = tr.x0, ev.xdot
+        V = math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2)
+        Vd = (x[0] * xd[0] + x[1] * xd[1] + x[2] * xd[2]) / V
+        ad = (x[0] * xd[2] - x[2] * xd[0]) / (x[0] ** 2 + x[2] ** 2)  # inertial α
+        bd = (xd[1] * V - x[1] * Vd) / V**2
+        return np.array([ad, Vd, xd[4], xd[7], bd, xd[3], xd[5], xd[6], xd[8]])
+
+    for j, h in enumerate((1e-3, 1e-3, 1e-3, 1e-5)):
+        e = np.zeros(4)
+        e[j] = h
+        G[:, j] = (f(e) - f(-e)) / (2 * h)
+    return G
+
+
 def _is_control_term(name: str) -> bool:
     """True for a control derivative (``Cm_de_left``, ``Cl_da``...), not an intercept or stability term."""
     reg = name.split("_", 1)[1]
@@ -240,6 +288,7 @@ def simulate_linear(
     ss: StateSpace | None = None,
     aero_schedule: object | None = None,
     trim_result: object | None = None,
+    wind_b: Mapping[str, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """Simulate the linear model and return the canonical channels on ``t_out``.
 
@@ -259,6 +308,9 @@ def simulate_linear(
         Derivative changes in time (failures): the model is rebuilt for each set.
     trim_result : TrimResult, optional
         Trim (for the output equations and rebuilt models).
+    wind_b : mapping, optional
+        Gusts ``u_g v_g w_g`` (m/s, body axes) and ``p_g`` (rad/s) on ``t_ctrl``
+        (:func:`gust_matrix`); the air-data outputs are then air-relative.
 
     Returns
     -------
@@ -279,6 +331,9 @@ def simulate_linear(
     trim_u = {k: float(ss.trim_controls.get(k, 0.0)) for k in INPUTS}
     du = np.column_stack([np.asarray(controls[k], dtype=float) - trim_u[k] if k in controls else np.zeros(t_ctrl.size)
                           for k in INPUTS])
+    has_wind = wind_b is not None
+    zero = np.zeros(t_ctrl.size)
+    gust = np.column_stack([np.asarray((wind_b or {}).get(k, zero), dtype=float) for k in GUSTS])
     sched = []
     if aero_schedule is not None and lon:
         a_nom = aero_derivatives(ac)
@@ -291,29 +346,44 @@ def simulate_linear(
             # model but nominal control derivatives (the stability changes are about trim).
             mixed = {k: (a_nom[k] if _is_control_term(k) else v) for k, v in aset.items()}
             s_mixed = build_state_space(ac, aero=mixed, trim_result=tr)
-            sched.append((k0, s2.A, s2.B, (s2.B - s_mixed.B) @ u0))
-    x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched)
+            B2 = np.hstack([s2.B, gust_matrix(ac, s2, aset, tr)]) if has_wind else s2.B
+            sched.append((k0, s2.A, B2, (s2.B - s_mixed.B) @ u0))
+    if has_wind:
+        x, xd = simulate_linear_states(ss.A, np.hstack([ss.B, gust_matrix(ac, ss, None, tr)]),
+                                       np.hstack([du, gust]), dt, schedule=sched)
+    else:
+        x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched)
     idx = np.arange(0, t_ctrl.size, step)[: t_out.size]
     if idx.size < t_out.size:
         raise ConfigError("internal grid shorter than the output grid")
-    x, xd, du_o = x[idx], xd[idx], du[idx]
+    x, xd, du_o, gust_o = x[idx], xd[idx], du[idx], gust[idx]
     c = ss.condition
     out: dict[str, np.ndarray] = {}
-    alpha = c.alpha_rad + x[:, 0]
-    V = c.V_mps + x[:, 1]
-    beta = x[:, 4]
+    alpha_i = c.alpha_rad + x[:, 0]  # inertial (still-air) angles and speed
+    V_i = c.V_mps + x[:, 1]
+    beta_i = x[:, 4]
     out["p"], out["q"], out["r"] = x[:, 5], x[:, 2], x[:, 6]
     out["pdot"], out["qdot"], out["rdot"] = xd[:, 5], xd[:, 2], xd[:, 6]
     out["phi"], out["theta"], out["psi"] = x[:, 7], c.theta_rad + x[:, 3], x[:, 8]
+    ui = V_i * np.cos(alpha_i) * np.cos(beta_i)
+    vi = V_i * np.sin(beta_i)
+    wi = V_i * np.sin(alpha_i) * np.cos(beta_i)
+    # air-relative velocity: inertial minus wind (the logged air data)
+    u, v, w = ui - gust_o[:, 0], vi - gust_o[:, 1], wi - gust_o[:, 2]
+    V = np.sqrt(u**2 + v**2 + w**2)
+    alpha = np.arctan2(w, u)
+    beta = np.arcsin(np.clip(v / V, -1.0, 1.0))
     out["V"], out["alpha"], out["beta"] = V, alpha, beta
-    u = V * np.cos(alpha) * np.cos(beta)
-    v = V * np.sin(beta)
-    w = V * np.sin(alpha) * np.cos(beta)
     out["u"], out["v"], out["w"] = u, v, w
     ned = np.empty((t_out.size, 3))
+    wind_ned = np.empty((t_out.size, 3))
     for j in range(t_out.size):
-        ned[j] = _dcm_body_to_ned(out["phi"][j], out["theta"][j], out["psi"][j]) @ np.array([u[j], v[j], w[j]])
+        R = _dcm_body_to_ned(out["phi"][j], out["theta"][j], out["psi"][j])
+        ned[j] = R @ np.array([ui[j], vi[j], wi[j]])
+        wind_ned[j] = R @ gust_o[j, :3]
     out["vn"], out["ve"], out["vd"] = ned[:, 0], ned[:, 1], ned[:, 2]
+    if has_wind:
+        out["wind_n"], out["wind_e"], out["wind_d"] = wind_ned[:, 0], wind_ned[:, 1], wind_ned[:, 2]
     h_dt = float(t_out[1] - t_out[0]) if t_out.size > 1 else 0.0
     pos = np.vstack([np.zeros(3), np.cumsum(0.5 * (ned[1:] + ned[:-1]) * h_dt, axis=0)])
     out["pos_n"], out["pos_e"], out["pos_d"] = pos[:, 0], pos[:, 1], pos[:, 2]
@@ -333,15 +403,16 @@ def simulate_linear(
             a = aero_schedule.at(float(t_out[j])) if aero_schedule is not None else a_nom
             T[j] = thrust(af, tr.thrust_N, tr.throttle, ctrl["throttle"], float(V[j]))
             # the linear model holds ρ at its trim value: so do its output equations
-            X, Y, Z, _, _, _ = _aero_body(af, a, float(V[j]), float(alpha[j]), float(beta[j]), float(x[j, 5]),
-                                          float(x[j, 2]), float(x[j, 6]), float(xd[j, 0]), ctrl, af.rho0, T[j])
+            X, Y, Z, _, _, _ = _aero_body(af, a, float(V[j]), float(alpha[j]), float(beta[j]),
+                                          float(x[j, 5] - gust_o[j, 3]), float(x[j, 2]), float(x[j, 6]),
+                                          float(xd[j, 0]), ctrl, af.rho0, T[j])
             ax[j], ay[j], az[j] = X / af.m, Y / af.m, Z / af.m
         out["ax"], out["ay"], out["az"] = ax, ay, az
         out["thrust"] = T
         out["rho"] = rho
     else:
         # Lateral-only source: longitudinal specific force stays at its trim value;
-        # ay is the aerodynamic side force per unit mass, Y_v v + Y_δ δ (the printed
+        # ay is the aerodynamic side force per unit mass, Y_v v_air + Y_δ δ (the printed
         # A's v̇ row is that plus the kinematic W₀ p − U₀ r + g cos θ₀ φ; CY_p = CY_r = 0).
         lat = state_space_lateral_from_config(ac)
         assert lat is not None

@@ -174,8 +174,6 @@ def simulate_flight(
     if not lon and fidelity == "nonlinear":
         raise ConfigError(f"{where}: only a lateral state-space model is given (no longitudinal aerodynamics); "
                           "use fidelity 'linear'")
-    if fidelity == "linear" and turbulence is not None:
-        raise ConfigError("turbulence needs fidelity 'nonlinear' (the linear model has no gust inputs)")
     if not lon and fails:
         raise ConfigError(f"{where}: failures need the full aerodynamic model (this config is lateral-only)")
     spec = _noise_spec(noise)
@@ -265,7 +263,7 @@ def simulate_flight(
     else:
         from .linear import simulate_linear
 
-        out = simulate_linear(ac, t_out, actual, t_int, aero_schedule=schedule, trim_result=tr)
+        out = simulate_linear(ac, t_out, actual, t_int, aero_schedule=schedule, trim_result=tr, wind_b=wind)
     idx = np.arange(0, t_int.size, k)[:n_out]
     split = split_required(fails) or any(c in pert for c in ("de_left", "de_right"))
     if lon:

@@ -92,4 +92,33 @@ def test_b747_lateral_simulation_follows_the_printed_model() -> None:
     assert np.allclose(f.values("pdot"), pdot, atol=1e-12)
     assert res.truth["dimensional"]["L_p"] == pytest.approx(-0.804)
     assert res.truth["dimensional"]["N_beta"] == pytest.approx(0.0045 * 205.0)
-    assert np.all(f.values("V") == 205.0) and math.isclose(np.ptp(f.values("alpha")), 0.0)
+    assert np.allclose(f.values("V"), 205.0, rtol=1e-12) and np.ptp(f.values("alpha")) < 1e-12
+
+
+def test_gust_matrix_matches_the_angle_of_attack_derivatives() -> None:
+    from fdtool.sim.linear import gust_matrix
+    from fdtool.sim.nonlinear import trim
+
+    ac = reference_config("f4")
+    tr = trim(ac)
+    ss = build_state_space(ac, trim_result=tr)
+    G = gust_matrix(ac, ss, None, tr)
+    V, a0 = ss.condition.V_mps, ss.condition.alpha_rad
+    # a vertical gust w_g changes the air-relative α by −w_g cos α₀ / V: pitch and lift respond as to α
+    assert G[2, 2] == pytest.approx(-ss.A[2, 0] * math.cos(a0) / V, rel=0.03)
+    assert G[5, 1] == pytest.approx(-ss.A[5, 4] / V, rel=0.03)  # side gust acts as sideslip on L
+    assert G[5, 3] == pytest.approx(-ss.A[5, 5], rel=0.01)  # gust roll rate against roll damping
+    assert np.all(G[7:, :] == pytest.approx(0.0, abs=1e-9))  # no gust in the kinematics
+
+
+@pytest.mark.parametrize("name,tol", [("f4", 0.02), ("aerosonde", 0.15)])
+def test_linear_gust_response_follows_the_6dof(name: str, tol: float) -> None:
+    """Light Dryden turbulence: the F-4 (gusts ≪ V) within 2 %; the 25 m/s UAV within 15 %
+    (light turbulence already gives it gust angles of several degrees: nonlinear)."""
+    kw = dict(duration_s=10.0, dt=0.02, noise=0.0, seed=1, turbulence="light")
+    nl = simulate_flight(name, None, fidelity="nonlinear", **kw).true_flight
+    li = simulate_flight(name, None, fidelity="linear", **kw).true_flight
+    assert {"wind_n", "wind_e", "wind_d"} <= set(li.names)
+    for s in ("alpha", "V", "theta", "beta", "p", "phi", "az", "ay"):
+        a, b = nl.values(s), li.values(s)
+        assert np.max(np.abs(a - b)) < tol * np.max(np.abs(a - a[0])), s

@@ -111,7 +111,7 @@ def test_raw_input_arrays() -> None:
     (dict(inputs="de:wobble@1,amp=1"), "unknown input kind"),
     (dict(inputs={"flap": np.zeros(201)}), "not 'flap'"),
     (dict(inputs={"de": np.zeros(7)}), "samples"),
-    (dict(fidelity="linear", turbulence="light"), "turbulence"),
+    (dict(turbulence="stormy"), "intensity"),
     (dict(aircraft="b747"), "fidelity 'linear'"),
 ])
 def test_bad_arguments(kwargs, match, repo_dir) -> None:
