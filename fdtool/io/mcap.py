@@ -4,14 +4,16 @@ Reading
 -------
 The pure-Python ``mcap`` reader parses every record of every chunk (~10-25 µs
 per record) and ``mcap_ros2`` adds ~40 µs per decoded message, so a one-hour
-flight would take minutes.  The fast path (see ``docs`` / ecosystem notes §1.4)
-works per channel and column-wise instead:
+flight would take minutes.  The fast path (the design verified in the project's
+ecosystem notes, §1.4) works per channel and column-wise instead:
 
 1. the summary's chunk indexes give each chunk's file offset and, per channel,
    the offset of its MessageIndex record;
 2. a MessageIndex is an array of ``(log_time, offset)`` pairs: one
    ``np.frombuffer`` gives every message of that channel in the chunk;
-3. each chunk is decompressed once (zstd / lz4 / none) and its CRC checked;
+3. each chunk is decompressed once (zstd / lz4 / none) and its CRC checked; the
+   message records' own headers are checked against the index (opcode, channel,
+   log time), and the summary and data-section CRCs are checked when present;
 4. ROS 2 CDR payloads of one length are gathered as rows and *viewed* through a
    numpy structured dtype built from the ``ros2msg`` definition (checked:
    itemsize equals the payload length and every string / sequence length field
