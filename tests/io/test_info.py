@@ -101,3 +101,13 @@ def test_info_several_files_are_one_flight(tmp_path):
     assert names == {"/imu/x", "/air/v"}
     assert d["duration_s"] == pytest.approx(0.55)
     assert d["start_time_ns"] == 1_700_000_000_000_000_000
+
+
+def test_info_bad_aircraft_config_exit_2(tmp_path):
+    csv = makers.make_csv(tmp_path / "a.csv")
+    missing = tmp_path / "nope.toml"
+    res = CliRunner().invoke(cli, ["info", "--aircraft", str(missing), str(csv)])
+    assert res.exit_code == 2 and str(missing) in res.stderr and "Traceback" not in res.stderr
+    bad = _ac(tmp_path, AIRCRAFT.replace('unit = "deg"', 'unit = "furlong"'))
+    res = CliRunner().invoke(cli, ["info", "--aircraft", str(bad), str(csv)])
+    assert res.exit_code == 2 and "furlong" in res.stderr
