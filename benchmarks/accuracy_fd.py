@@ -1,12 +1,16 @@
 """Accuracy of the frequency-domain method on seed 000's F-4 longitudinal study (issue 6).
 
-Linear F-4 at Mach 0.9 / 35 000 ft (states α rad, u ft/s, q rad/s, θ rad; input
-stabilator δ rad; seed 000 eq. 33 and Table 5 truth), two 2° stabilator doublets
-(0.5 s half-width, 0.1 s actuator ramps, at 1 s and 7 s) over 15 s sampled at
-100 Hz; Gaussian noise on every state, none on the control, σ_j =
-level·(max_j − min_j)/3 (seed 000 eq. 35).  For each noise level 0/5/10/20 % and
-each of ``--seeds`` seeds the α̇ and q̇ rows (regressors α, u, q, δ) are fitted at
-0.1–2 Hz every 0.02 Hz, and the script prints, beside seed 000 Table 5:
+Linear F-4 at Mach 0.9 / 35 000 ft (states α, V or u, q, θ; input stabilator δ;
+seed 000 eq. 33 with the Table 4 coefficients), two 2° stabilator doublets (0.5 s
+half-width, at 1 s and 7 s) over 15 s sampled at 100 Hz; Gaussian noise on every
+state, none on the control, σ_j = level·(max_j − min_j)/3 (seed 000 eq. 35).
+The flights come from ``fdtool.sim`` (``--sim fdtool``, default: linear model,
+zero-order-hold controls, so the inputs are transformed as held steps; SI units,
+sensors at the CG) or from the test helper ``tests/estimation/test_frequency.py``
+(``--sim helper``: scipy ``lsim`` with first-order hold, 0.1 s actuator ramps,
+u in ft/s).  For each noise level 0/5/10/20 % and each of ``--seeds`` seeds the
+α̇ and q̇ rows (regressors α, u, q, δ) are fitted at 0.1–2 Hz every 0.02 Hz, and
+the script prints, beside seed 000 Table 5:
 
 * fdtool's mean estimate and mean absolute error (MAE) over the seeds,
 * the scatter (sample standard deviation) of the estimates across seeds,
@@ -14,15 +18,16 @@ each of ``--seeds`` seeds the α̇ and q̇ rows (regressors α, u, q, δ) are fi
   conventional, and their ratio to the scatter,
 * the checks: MAE ≤ the seed's σ, and |σ_fdtool / scatter − 1| ≤ 30 %.
 
-A second table gives the coverage of the 95 % intervals (coloured and
-conventional) with white and AR(1)-coloured equation error (``y = Xθ + e``),
-over ``--calibration-seeds`` seeds; the coloured ones should cover 90–98 %.
+Two more tables give the coverage of the 95 % intervals (coloured and
+conventional) with white and AR(1)-coloured equation error (``y = Xθ + e``, one
+20 s record) and with three 3 s segments fitted together, over
+``--calibration-seeds`` seeds; the coloured ones should cover 90–98 %.
 
 The seed paper does not state its sample rate or the timing of its doublets;
 they are chosen here as stated above.  Usage::
 
-    python benchmarks/accuracy_fd.py            # 50 seeds (a few seconds)
-    python benchmarks/accuracy_fd.py --seeds 200
+    python benchmarks/accuracy_fd.py                 # 50 seeds (about a minute)
+    python benchmarks/accuracy_fd.py --seeds 200 --sim helper
 """
 
 from __future__ import annotations
@@ -50,12 +55,34 @@ SEED_ESTIMATE = {0.0: (-0.5341, -7.7414, -0.7135, -11.3337), 0.05: (-0.5286, -7.
 SEED_SIGMA_ALL = {0.0: (7.46e-4, 0.0245, 8.0e-3, 0.0372), **SEED_SIGMA}
 
 
-def run(level: float, seeds: int) -> dict[str, np.ndarray]:
+#: the same maneuver for fdtool.sim: two 2° doublets (0.5 s half-width) at 1 s and 7 s
+SIM_INPUTS = "de:doublet@1,width=0.5,amp=2;de:doublet@7,width=0.5,amp=2"
+
+
+def sample(seed: int, level: float, sim: str) -> tuple[np.ndarray, np.ndarray, float, str]:
+    """States (α, u or V, q, θ), stabilator, dt and input hold of one noisy flight."""
+    if sim == "helper":
+        _, x, d = simulate_f4(seed, level)
+        return x, d, 0.01, "smooth"
+    from fdtool.sim import simulate_flight
+    from fdtool.sim.sensors import SensorSpec
+
+    # Linear F-4 about trim (seed 000 Table 4 coefficients, SI), 100 Hz; noise on the
+    # four states only, sensors at the CG (no lever arms), as in the seed's study.
+    spec = SensorSpec(noise_level=level, lever_arms=False, channels=("alpha", "V", "q", "theta"))
+    r = simulate_flight("f4", SIM_INPUTS, 15.0, dt=0.01, fidelity="linear", noise=spec, seed=seed)
+    fl = r.flight
+    x = np.column_stack([fl.values(n) for n in ("alpha", "V", "q", "theta")])
+    # fdtool.sim holds the controls between samples: transform them as held steps.
+    return x, fl.values("de"), fl.dt, "zoh"
+
+
+def run(level: float, seeds: int, sim: str) -> dict[str, np.ndarray]:
     """Estimates and standard errors of :data:`PARAMS` over ``seeds`` seeds at one noise level."""
     est, se, se_conv = [], [], []
     for seed in range(seeds):
-        _, x, d = simulate_f4(seed, level)
-        ra, rq = fit_f4(x, d)
+        x, d, dt, hold = sample(seed, level, sim)
+        ra, rq = fit_f4(x, d, dt=dt, input_hold=hold)
         rows = [(ra, "Z_alpha")] + [(rq, n) for n in PARAMS[1:]]
         est.append([r.table.value(n) for r, n in rows])
         se.append([r.table.se(n) for r, n in rows])
@@ -117,10 +144,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--calibration-seeds", type=int, default=200)
+    ap.add_argument("--sim", choices=("fdtool", "helper"), default="fdtool",
+                    help="fdtool.sim's linear F-4 (default) or the test helper (scipy, first-order hold)")
     args = ap.parse_args(argv)
     truth = np.array([F4_TRUTH[p] for p in PARAMS])
+    if args.sim == "fdtool":
+        from fdtool.sim import simulate_flight
+
+        dim = simulate_flight("f4", SIM_INPUTS, 1.0, dt=0.01, fidelity="linear").truth["dimensional"]
+        truth = np.array([dim[p] for p in PARAMS])
     ok = True
-    print(f"F-4 frequency-domain accuracy, {args.seeds} seeds per noise level (seed 000 Table 5 beside)\n")
+    print(f"F-4 frequency-domain accuracy, {args.seeds} seeds per noise level, simulator: {args.sim} "
+          f"(seed 000 Table 5 beside)\n")
     head = (f"{'noise':>5} {'param':<8} {'truth':>9} {'seed est':>9} {'seed σ':>8} | {'fd mean':>9} {'MAE':>8} "
             f"{'scatter':>8} {'σ col':>8} {'σ conv':>8} {'col/sc':>6} {'conv/sc':>7}  checks")
     print(head)
@@ -128,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for level in (0.0, 0.05, 0.10, 0.20):
-            r = run(level, args.seeds)
+            r = run(level, args.seeds, args.sim)
             est, se, sec = r["est"], r["se"], r["se_conv"]
             mae = np.mean(np.abs(est - truth), axis=0)
             sc = est.std(axis=0, ddof=1) if est.shape[0] > 1 else np.full(4, np.nan)
