@@ -62,9 +62,9 @@ class AirDataResult:
 
     def rows(self) -> list[dict[str, Any]]:
         """Rows for the compatibility table (``wind_n``, ``wind_e``)."""
-        from scipy.stats import norm
+        from statistics import NormalDist
 
-        z = float(norm.ppf(0.5 + self.confidence / 2.0))
+        z = NormalDist().inv_cdf(0.5 + self.confidence / 2.0)
         out = []
         for k, name in enumerate(("wind_n", "wind_e")):
             v, s = float(self.wind[k]), float(self.stderr[k])

@@ -38,15 +38,25 @@ def colored_middle(E: list[np.ndarray], S: list[np.ndarray], rinv: np.ndarray, f
         lag_max = max(lag_max, L)
         taper = 1.0 - np.arange(L + 1) / (L + 1)
         taus = np.arange(-L, L + 1)
-        nfft = 1 << int(math.ceil(math.log2(2 * n)))
+        # zero padding beyond n + L keeps the circular correlations below free of wrap-around
+        nfft = 1 << int(math.ceil(math.log2(n + L + 1)))
         Ef = np.fft.rfft(e, nfft, axis=0)  # (F, m)
-        for k in range(m):
-            for l in range(m):
-                # r_kl(τ) = (1/n) Σ_i e_k(i) e_l(i+τ), τ = -L..L, Bartlett-tapered
-                cc = np.fft.irfft(np.conj(Ef[:, k]) * Ef[:, l], nfft)
-                r = cc[taus % nfft] / n * taper[np.abs(taus)]
-                # Σ_i Σ_j A_k(i)ᵀ r_kl(j−i) A_l(j) = A_kᵀ (Σ_τ r(τ) A_l(i+τ))
-                mid += A[:, k, :].T @ fft_conv(A[:, l, :], r[::-1])
+        Af = np.fft.rfft(A, nfft, axis=0)  # (F, m, P)
+        # weights of the one-sided spectrum in a full-spectrum sum (DC and Nyquist once)
+        wf = np.full(Ef.shape[0], 2.0)
+        wf[0] = 1.0
+        if nfft % 2 == 0:
+            wf[-1] = 1.0
+        # r_kl(τ) = (1/n) Σ_i e_k(i) e_l(i+τ) for all pairs, τ = -L..L, Bartlett-tapered,
+        # laid out as circular kernels
+        cc = np.fft.irfft(np.conj(Ef)[:, :, None] * Ef[:, None, :], nfft, axis=0)  # (nfft, m, m)
+        ker = np.zeros_like(cc)
+        idx = taus % nfft
+        ker[idx] = cc[idx] / n * taper[np.abs(taus)][:, None, None]
+        Kf = np.fft.rfft(ker, axis=0)  # (F, m, m)
+        # Σ_i Σ_j A_k(i)ᵀ r_kl(j−i) A_l(j) by Parseval: (1/N) Σ_f conj(Â_k) conj(K̂_kl) Â_l
+        Bf = np.einsum("fkl,flq->fkq", np.conj(Kf) * wf[:, None, None], Af)
+        mid += np.real(np.einsum("fkp,fkq->pq", np.conj(Af), Bf, optimize=True)) / nfft
     return 0.5 * (mid + mid.T), lag_max
 
 
@@ -55,15 +65,6 @@ def acf_fft(x: np.ndarray) -> np.ndarray:
     nfft = 1 << int(math.ceil(math.log2(2 * n)))
     f = np.fft.rfft(x, nfft)
     return np.fft.irfft(f * np.conj(f), nfft)[:n]
-
-
-def fft_conv(A: np.ndarray, k: np.ndarray) -> np.ndarray:
-    """'same' convolution of each column of A with kernel k (odd length), via FFT."""
-    n = A.shape[0]
-    L = (k.size - 1) // 2
-    nfft = 1 << int(math.ceil(math.log2(n + k.size)))
-    out = np.fft.irfft(np.fft.rfft(A, nfft, axis=0) * np.fft.rfft(k, nfft)[:, None], nfft, axis=0)
-    return out[L:L + n]
 
 
 def input_noise_std(x: np.ndarray) -> float:
@@ -124,8 +125,7 @@ def input_noise_cov(model: Any, th: np.ndarray, free: list[int], Sm: list[np.nda
         cols = np.repeat(th[:, None], K, axis=1)
         X, w = model.states(cols, s, dw=noise[:3], da=noise[3:])
         A = Sm[s][:, :, free] * rinv[None, :, None]  # (n, m, P)
-        for k in range(K):
-            dy = (model.outputs_of(X[:, :, k], w[:, :, k], th, s) - Y[s]) * mask[s]
-            g[:, k] += np.einsum("nmi,nm->i", A, dy, optimize=True)
+        dy = (model.outputs_of(X, w, th, s) - Y[s][:, :, None]) * mask[s][:, :, None]  # (n, m, K)
+        g += np.einsum("nmi,nmk->ik", A, dy, optimize=True)
     dth = Minv @ g
     return dth @ dth.T / K, sig

@@ -234,6 +234,63 @@ def accel_to_cg(accel_meas: np.ndarray, pqr: np.ndarray, pqr_dot: np.ndarray, po
     return accel_meas - (accel_at_sensor(np.zeros_like(accel_meas), pqr, pqr_dot, position_m))
 
 
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a ⊗ b`` of quaternions stored along axis 0 as (w, x, y, z)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.stack([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ])
+
+
+def quat_from_euler(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Quaternion (w, x, y, z along axis 0) of the body-to-NED rotation for 3-2-1 Euler angles (rad)."""
+    cf, sf = np.cos(phi / 2), np.sin(phi / 2)
+    ct, st = np.cos(theta / 2), np.sin(theta / 2)
+    cs, ss = np.cos(psi / 2), np.sin(psi / 2)
+    return np.stack([cf * ct * cs + sf * st * ss, sf * ct * cs - cf * st * ss,
+                     cf * st * cs + sf * ct * ss, cf * ct * ss - sf * st * cs])
+
+
+def quat_to_dcm(q: np.ndarray) -> np.ndarray:
+    """Body-to-NED direction-cosine matrices (3, 3, ...) of unit quaternions (4, ...)."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _prefix_product(dq: np.ndarray) -> np.ndarray:
+    """Inclusive prefix product ``dq[:, 0] ⊗ dq[:, 1] ⊗ … ⊗ dq[:, k]`` along axis 1.
+
+    A two-level blocked scan: time is cut into about √n blocks; the products inside all
+    blocks advance together (one vectorised multiplication per position in a block),
+    then the block totals are chained, then each block is multiplied by the product of
+    the blocks before it.  That is about 2√n small vectorised steps plus one large one,
+    instead of n sequential updates; the order of the factors (earlier on the left) is kept.
+    """
+    _, n, B = dq.shape
+    m = max(1, int(np.ceil(np.sqrt(n))))
+    nb = -(-n // m)
+    P = np.zeros((4, nb * m, B))
+    P[0] = 1.0  # identity quaternions pad the last block
+    P[:, :n] = dq
+    P = P.reshape(4, nb, m, B)
+    for j in range(1, m):
+        P[:, :, j] = quat_multiply(P[:, :, j - 1], P[:, :, j])
+    E = np.empty((4, nb, B))  # product of the blocks before each block
+    E[:, 0] = np.array([1.0, 0.0, 0.0, 0.0])[:, None]
+    for b in range(1, nb):
+        E[:, b] = quat_multiply(E[:, b - 1], P[:, b - 1, m - 1])
+    P = quat_multiply(E[:, :, None, :], P)
+    return P.reshape(4, nb * m, B)[:, :n]
+
+
 def integrate(
     dt: float,
     pqr: np.ndarray,
@@ -243,11 +300,16 @@ def integrate(
 ) -> np.ndarray:
     """Integrate the kinematic equations driven by sampled rates and specific forces.
 
-    Second-order Runge–Kutta (Heun) with the inputs taken at the sample times, i.e.
-    linearly interpolated between samples.  At 50 Hz and body rates below about
-    1 rad/s the integration error stays well below sensor noise over a minute.
-    Several trajectories (columns) are integrated in one pass, which is how the
-    estimator gets its finite-difference sensitivities cheaply.
+    The attitude is propagated as a quaternion: over each sample interval the rate is
+    taken as varying linearly between samples, whose rotation vector is
+    ``ω̄ dt + (ω_k × ω_{k+1}) dt²/12`` (mean rate plus the two-sample coning term), and
+    the increments are chained by a vectorised prefix product.  The velocity is
+    integrated in NED axes, ``v̇_ned = C_nb a + g``, by the trapezoidal rule, which is
+    the same motion as seed 002 eqs. 1.4–1.9 written in body axes; the Euler angles
+    and the body velocity are read back from the attitude.  Everything is vectorised
+    over time, so several trajectories (columns) cost little more than one — which is
+    how the estimator gets its finite-difference sensitivities.  At 50 Hz and body
+    rates up to about 1 rad/s the integration error stays well below sensor noise.
 
     Parameters
     ----------
@@ -258,14 +320,14 @@ def integrate(
     accel : array, shape (3, n) or (3, n, B)
         Specific force at the CG at the samples, m/s².
     x0 : array, shape (7,) or (7, B)
-        Initial state u, v, w (m/s), φ, θ, ψ (rad), h (m).
+        Initial state u, v, w (m/s, body axes), φ, θ, ψ (rad), h (m).
     g : float
         Gravity, m/s².
 
     Returns
     -------
     array, shape (7, n) or (7, n, B)
-        States at the sample times.
+        States u, v, w (m/s), φ, θ, ψ (rad; ψ continuous, not wrapped), h (m) at the samples.
     """
     pqr = np.asarray(pqr, dtype=float)
     accel = np.asarray(accel, dtype=float)
@@ -275,39 +337,39 @@ def integrate(
         x0 = x0[:, None]
     B = x0.shape[1]
     n = pqr.shape[1]
-    if pqr.ndim == 2:
-        pqr = np.broadcast_to(pqr[:, :, None], (3, n, B))
-    if accel.ndim == 2:
-        accel = np.broadcast_to(accel[:, :, None], (3, n, B))
-    # inputs as (n, 3, B) contiguous so each step reads one block
-    W = np.ascontiguousarray(np.moveaxis(pqr, 1, 0))
-    A = np.ascontiguousarray(np.moveaxis(accel, 1, 0))
-    out = np.empty((n, 7, B))
-    x = x0.copy()
-    out[0] = x
-    h2 = 0.5 * dt
-
-    def f(x: np.ndarray, w: np.ndarray, a: np.ndarray) -> np.ndarray:
-        u, v, ww, phi, theta = x[0], x[1], x[2], x[3], x[4]
-        p, q, r = w[0], w[1], w[2]
-        st, ct = np.sin(theta), np.cos(theta)
-        sp, cp = np.sin(phi), np.cos(phi)
-        qr = q * sp + r * cp
-        d = np.empty_like(x)
-        d[0] = r * v - q * ww - g * st + a[0]
-        d[1] = p * ww - r * u + g * ct * sp + a[1]
-        d[2] = q * u - p * v + g * ct * cp + a[2]
-        d[3] = p + st / ct * qr
-        d[4] = q * cp - r * sp
-        d[5] = qr / ct
-        d[6] = u * st - v * sp * ct - ww * cp * ct
-        return d
-
-    for k in range(n - 1):
-        k0 = f(x, W[k], A[k])
-        xp = x + dt * k0
-        k1 = f(xp, W[k + 1], A[k + 1])
-        x = x + h2 * (k0 + k1)
-        out[k + 1] = x
-    res = np.moveaxis(out, 0, 1)
-    return res[:, :, 0] if squeeze else res
+    W = np.broadcast_to(pqr[:, :, None] if pqr.ndim == 2 else pqr, (3, n, B))
+    A = np.broadcast_to(accel[:, :, None] if accel.ndim == 2 else accel, (3, n, B))
+    # attitude: rotation vector of each interval, then the quaternion increments
+    rv = 0.5 * (W[:, :-1] + W[:, 1:]) * dt + cross(W[:, :-1], W[:, 1:]) * (dt * dt / 12.0)
+    ang = np.sqrt(np.sum(rv * rv, axis=0))
+    half = 0.5 * ang
+    # sin(x/2)/x, continued smoothly through x = 0
+    k = np.where(ang > 1e-12, np.sin(half) / np.where(ang > 1e-12, ang, 1.0), 0.5 - ang * ang / 48.0)
+    dq = np.concatenate([np.cos(half)[None], rv * k[None]], axis=0)  # (4, n-1, B)
+    q0 = quat_from_euler(x0[3], x0[4], x0[5])  # (4, B)
+    q = np.empty((4, n, B))
+    q[:, 0] = q0
+    if n > 1:
+        q[:, 1:] = quat_multiply(q0[:, None, :], _prefix_product(dq))
+    q /= np.sqrt(np.sum(q * q, axis=0))
+    C = quat_to_dcm(q)  # (3, 3, n, B)
+    # velocity in NED axes: v̇ = C a + g
+    f = C[:, 0] * A[0] + C[:, 1] * A[1] + C[:, 2] * A[2]  # (3, n, B)
+    f[2] += g
+    v = np.empty((3, n, B))
+    v[:, 0] = C[:, 0, 0] * x0[0] + C[:, 1, 0] * x0[1] + C[:, 2, 0] * x0[2]
+    if n > 1:
+        v[:, 1:] = v[:, :1] + np.cumsum(0.5 * dt * (f[:, :-1] + f[:, 1:]), axis=1)
+    uvw = C[0] * v[0] + C[1] * v[1] + C[2] * v[2]  # C_bn = C_nbᵀ: uvw_j = Σ_i C_ij v_i
+    h = np.empty((n, B))
+    h[0] = x0[6]
+    if n > 1:
+        h[1:] = x0[6] - np.cumsum(0.5 * dt * (v[2, :-1] + v[2, 1:]), axis=0)
+    phi = np.unwrap(np.arctan2(C[2, 1], C[2, 2]), axis=0)
+    theta = np.arcsin(np.clip(-C[2, 0], -1.0, 1.0))
+    psi = np.unwrap(np.arctan2(C[1, 0], C[0, 0]), axis=0)
+    # the same branch as the initial angles (x0 may hold ψ = 7 rad, a continuous heading)
+    phi = phi + 2 * np.pi * np.round((x0[3] - phi[0]) / (2 * np.pi))
+    psi = psi + 2 * np.pi * np.round((x0[5] - psi[0]) / (2 * np.pi))
+    out = np.stack([uvw[0], uvw[1], uvw[2], phi, theta, psi, h])  # (7, n, B)
+    return out[:, :, 0] if squeeze else out

@@ -124,13 +124,19 @@ def _segments(flight: FlightData, segments: Any) -> list[tuple[int, int, float, 
 
 
 def _deriv(x: np.ndarray, dt: float) -> np.ndarray:
-    """Smoothed time derivative (Savitzky–Golay, 0.2 s window), for angular accelerations."""
-    from scipy.signal import savgol_filter
+    """Smoothed time derivative over a 0.2 s window, for angular accelerations (rad/s² from rad/s).
 
-    win = max(5, int(round(0.2 / dt)) | 1)
-    if win > x.size:
-        return np.gradient(x, dt)
-    return savgol_filter(x, win, 2, deriv=1, delta=dt, mode="interp")
+    The slope of a least-squares line (equivalently a quadratic Savitzky–Golay fit) over
+    the window, ``Σ k x[i+k] / (dt Σ k²)``; central differences within half a window of
+    the ends.
+    """
+    h = max(2, int(round(0.1 / dt)))
+    out = np.gradient(x, dt)
+    if x.size > 2 * h + 1:
+        k = np.arange(-h, h + 1, dtype=float)
+        # np.convolve flips the kernel, so pass it reversed to correlate with k
+        out[h:-h] = np.convolve(x, k[::-1] / (dt * np.sum(k * k)), mode="valid")
+    return out
 
 
 class _Model:
@@ -213,9 +219,14 @@ class _Model:
         return eq.integrate(self.dt, w, a, self._x0(th, s)), w
 
     def outputs_of(self, X: np.ndarray, w: np.ndarray, th: np.ndarray, s: int) -> np.ndarray:
-        """Model outputs (n_s, m) of segment ``s`` from states X (7, n_s), rates w (3, n_s), params th (P,)."""
+        """Model outputs of segment ``s`` from states X (7, n_s[, B]), rates w (3, n_s[, B]), params th (P,).
+
+        Returns an array (n_s, m) or, for batched columns, (n_s, m, B).
+        """
         i0, i1 = self.segs[s][:2]
         t = self.t[i0:i1] - self.t[i0]
+        if X.ndim == 3:
+            t = t[:, None]
         gp = lambda name, default: th[self.idx[name]] if name in self.idx else default  # noqa: E731
         cols = []
         air = None
@@ -228,7 +239,9 @@ class _Model:
                 tau = gp(f"{c}_delay", 0.0)
                 if tau != 0.0:
                     # the sensor reports the value of tau seconds ago
-                    y = np.interp(t - tau, t, y)
+                    tt = t.ravel()
+                    y = (np.interp(tt - tau, tt, y) if y.ndim == 1 else
+                         np.stack([np.interp(tt - tau, tt, y[:, b]) for b in range(y.shape[1])], axis=1))
                 y = gp(f"{c}_scale", 1.0) * y + gp(f"{c}_bias", 0.0)
             elif c in ATT:
                 y = gp(f"{c}_scale", 1.0) * X[3 + ATT.index(c)] + gp(f"{c}_bias", 0.0)
@@ -276,10 +289,11 @@ class _Model:
             for c, j in enumerate(dyn):
                 cols[j, c + 1] += self.params[j].step
             X, w = self.states(cols, s)
-            y0 = self.outputs_of(X[:, :, 0], w[:, :, 0], th, s)
+            Yb = self.outputs_of(X, w, th, s)  # (n_s, m, 1 + len(dyn))
+            y0 = Yb[:, :, 0]
             S = np.zeros((i1 - i0, len(self.outputs), P))
             for c, j in enumerate(dyn):
-                S[:, :, j] = (self.outputs_of(X[:, :, c + 1], w[:, :, c + 1], th, s) - y0) / self.params[j].step
+                S[:, :, j] = (Yb[:, :, c + 1] - y0) / self.params[j].step
             for j in free:
                 if self.params[j].kind in ("out_scale", "out_bias", "delay", "wind"):
                     tp = th.copy()
@@ -453,7 +467,7 @@ def reconstruct(
     ConfigError
         Unknown parameter names in ``settings.estimate`` or a bad setting value.
     """
-    from scipy.stats import norm
+    from statistics import NormalDist
 
     settings = settings or CompatSettings()
     if settings.cov_type not in ("colored", "conventional"):
@@ -560,7 +574,7 @@ def reconstruct(
     th, info = result["theta"], result["info"]
     cov_c, cov_w = result["cov_colored"], result["cov_crb"]
     cov = (cov_c if settings.cov_type == "colored" else cov_w) + result["cov_input"]
-    z = float(norm.ppf(0.5 + settings.confidence / 2.0))
+    z = NormalDist().inv_cdf(0.5 + settings.confidence / 2.0)
 
     rows = []
     x0_rows = []
