@@ -74,7 +74,7 @@ def main() -> None:
 
     from fdtool.aircraft import AircraftConfig
     from fdtool.maneuvers import detect_maneuvers
-    from fdtool.maneuvers.detect import AXIS_SPECS, _FlightView, scan_axis
+    from fdtool.maneuvers.detect import AXIS_SPECS, FlightView, scan_axis
     from fdtool.settings import ManeuverSettings
 
     flight, truth = build_flight(a.duration_s, a.rate_hz)
@@ -94,7 +94,7 @@ def main() -> None:
         return min(times), out
 
     def scan():
-        view = _FlightView(flight, s.band_hz)
+        view = FlightView(flight, s.band_hz)
         return [scan_axis(view, spec, s) for spec in AXIS_SPECS]
 
     t_scan, _ = best(scan)

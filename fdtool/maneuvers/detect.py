@@ -33,6 +33,7 @@ from ..errors import ConfigError, DataQualityWarning, FdtoolError
 from ..flight import FlightData
 from ..settings import ManeuverSettings
 from .features import (
+    WindowFeatures,
     band_content,
     condition_number,
     correlation,
@@ -250,8 +251,20 @@ def _check(flight: FlightData, settings: ManeuverSettings | None) -> ManeuverSet
     return s
 
 
-class _FlightView:
-    """Arrays of a uniform flight with per-channel noise estimates (computed once)."""
+class FlightView:
+    """Arrays of a uniform flight with per-channel noise estimates, each computed once.
+
+    Parameters
+    ----------
+    flight : FlightData
+        Uniform canonical flight.
+    band_hz : (float, float)
+        Band of the aircraft's modes, Hz (its upper edge bounds the smoothed
+        derivatives of the standard-error prediction).
+
+    Non-finite samples are bridged by linear interpolation (with a
+    :class:`DataQualityWarning` naming the channel).
+    """
 
     def __init__(self, flight: FlightData, band_hz: tuple[float, float]) -> None:
         self.flight = flight
@@ -262,9 +275,11 @@ class _FlightView:
         self._clean: dict[str, np.ndarray] = {}
 
     def has(self, name: str) -> bool:
+        """Whether channel ``name`` is in the flight."""
         return name in self.flight
 
     def x(self, name: str) -> np.ndarray:
+        """Samples of channel ``name`` (SI), non-finite ones interpolated."""
         if name not in self._clean:
             v = np.asarray(self.flight.values(name), dtype=np.float64)
             if not np.all(np.isfinite(v)):
@@ -280,6 +295,7 @@ class _FlightView:
         return self._clean[name]
 
     def noise(self, name: str) -> float:
+        """Noise standard deviation of channel ``name`` (floored, > 0), its unit."""
         if name not in self._noise:
             x = self.x(name)
             self._noise[name] = noise_floor(x, noise_std(x))
@@ -302,7 +318,7 @@ def _trim(x: np.ndarray, i0: int, i1: int, n_pre: int) -> float:
     return float(np.median(x[i0:i1]))
 
 
-def _airdata(view: _FlightView, aircraft: Any, i0: int, i1: int) -> tuple[float, float, dict[str, str]]:
+def _airdata(view: FlightView, aircraft: Any, i0: int, i1: int) -> tuple[float, float, dict[str, str]]:
     """Mean dynamic pressure (Pa) and airspeed (m/s) over a segment, with where they came from."""
     src: dict[str, str] = {}
     fc = dict(getattr(aircraft, "flight_condition", {}) or {})
@@ -337,7 +353,7 @@ def _airdata(view: _FlightView, aircraft: Any, i0: int, i1: int) -> tuple[float,
     return qbar, V, src
 
 
-def _rate_noise(view: _FlightView, rate: str, accel: str, fc_hz: float) -> tuple[float, str]:
+def _rate_noise(view: FlightView, rate: str, accel: str, fc_hz: float) -> tuple[float, str]:
     """Noise σ of an angular acceleration (rad/s²): measured channel, else smoothed derivative of the rate.
 
     For white rate noise σ at ``fs`` differentiated and low-passed at ``fc``,
@@ -349,7 +365,7 @@ def _rate_noise(view: _FlightView, rate: str, accel: str, fc_hz: float) -> tuple
     return s * 2.0 * math.pi * fc_hz * math.sqrt(2.0 * fc_hz / (3.0 * view.fs)), f"derivative of {rate} to {fc_hz:g} Hz"
 
 
-def predicted_stderr(view: _FlightView, aircraft: Any, axis: str, i0: int, i1: int,
+def predicted_stderr(view: FlightView, aircraft: Any, axis: str, i0: int, i1: int,
                      excited: dict[str, bool]) -> tuple[dict[str, float], dict[str, Any]]:
     """Standard errors an equation-error fit of the default models could reach on a segment.
 
@@ -424,7 +440,7 @@ def predicted_stderr(view: _FlightView, aircraft: Any, axis: str, i0: int, i1: i
     return out, info
 
 
-def _segment_features(view: _FlightView, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings) -> dict[str, Any]:
+def _segment_features(view: FlightView, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings) -> dict[str, Any]:
     """SNR, correlations, condition number and band content over the samples of one segment."""
     n_pre = max(3, int(round(1.0 * view.fs)))
     chans = [c for c in dict.fromkeys([*spec.responses, *spec.inputs, *spec.regressors, *spec.extra]) if view.has(c)]
@@ -446,10 +462,14 @@ def _segment_features(view: _FlightView, spec: AxisSpec, i0: int, i1: int, s: Ma
         R = correlation(np.cov(X, rowvar=False, bias=True))
         max_corr, corr_sum = (float(v) for v in correlation_summary(R))
         cond = float(condition_number(R))
+        ev = np.linalg.eigvalsh(R)
+        # HDSIdent's effective rank: directions the data resolve to within the usable conditioning
+        eff_rank = int(np.sum(ev > ev[-1] / s.cond_usable))
         pair = np.unravel_index(np.argmax(np.abs(R - np.eye(len(used)))), R.shape)
         worst = f"{used[pair[0]]}/{used[pair[1]]}"
     else:
         max_corr, corr_sum, cond, worst = 0.0, 0.0, (1.0 if used else math.inf), ""
+        eff_rank = len(used)
     ys = [c for c in responses]
     if ys and i1 - i0 >= 8:
         Y = np.column_stack([view.x(c)[i0:i1] for c in ys])
@@ -460,11 +480,12 @@ def _segment_features(view: _FlightView, spec: AxisSpec, i0: int, i1: int, s: Ma
     return {
         "snr": snr, "trim": trims, "responses": responses, "inputs": inputs, "regressors_excited": used,
         "excited": excited, "max_corr": max_corr, "corr_sum": corr_sum, "most_correlated": worst,
+        "effective_rank": eff_rank, "n_regressors": len(regs),
         "condition_number": cond, "dominant_freq_hz": dom, "band_fraction": frac, "band_power": tot,
     }
 
 
-def rate_segment(view: _FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings,
+def rate_segment(view: FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings,
                  kind: str | None = None, controls: Sequence[str] | None = None) -> Segment:
     """Rate the samples ``i0:i1`` of a flight as a maneuver on one axis.
 
@@ -510,6 +531,8 @@ def rate_segment(view: _FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: 
         "corr_sum": f["corr_sum"],
         "most_correlated": f["most_correlated"],
         "regressors_excited": f["regressors_excited"],
+        "effective_rank": f["effective_rank"],
+        "n_regressors": f["n_regressors"],
         "band_fraction": f["band_fraction"],
         "band_hz": list(s.band_hz),
         "noise": {c: view.noise(c) for c in snr},
@@ -528,8 +551,15 @@ def rate_segment(view: _FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: 
 # ---------------------------------------------------------------------------
 # detection
 # ---------------------------------------------------------------------------
-def scan_axis(view: _FlightView, spec: AxisSpec, s: ManeuverSettings):
-    """Window features of one axis (``None`` when the axis has no controls or responses logged)."""
+def scan_axis(view: FlightView, spec: AxisSpec, s: ManeuverSettings) -> "WindowFeatures | None":
+    """Window features of one axis over the whole flight.
+
+    Returns
+    -------
+    WindowFeatures or None
+        ``None`` when the axis has no control or no response logged, or the
+        flight is shorter than two steps.
+    """
     responses = [c for c in spec.responses if view.has(c)]
     inputs = [c for c in spec.inputs if view.has(c)]
     regs = [c for c in spec.regressors if view.has(c)]
@@ -544,13 +574,13 @@ def scan_axis(view: _FlightView, spec: AxisSpec, s: ManeuverSettings):
     )
 
 
-def passing_windows(feats, s: ManeuverSettings) -> np.ndarray:
-    """Boolean per window: the four tests of the module docstring."""
+def passing_windows(feats: "WindowFeatures", s: ManeuverSettings) -> np.ndarray:
+    """Boolean per window: the four tests of the module docstring (SNR of input and response, band power, correlation rate)."""
     return ((feats.input_snr >= s.snr_usable) & (feats.response_snr >= s.snr_usable)
             & (feats.band_fraction >= s.power_threshold) & (feats.corr_rate <= s.corr_rate_max))
 
 
-def _excursions(view: _FlightView, names: Sequence[str], i0: int, i1: int) -> dict[str, np.ndarray]:
+def _excursions(view: FlightView, names: Sequence[str], i0: int, i1: int) -> dict[str, np.ndarray]:
     """|control − trim| over ``i0:i1``, trim = median of the span's first and last half second."""
     edge = max(2, int(round(0.5 * view.fs)))
     out = {}
@@ -563,7 +593,7 @@ def _excursions(view: _FlightView, names: Sequence[str], i0: int, i1: int) -> di
     return out
 
 
-def deliberate_inputs(view: _FlightView, inputs: Sequence[str], i0: int, i1: int,
+def deliberate_inputs(view: FlightView, inputs: Sequence[str], i0: int, i1: int,
                       s: ManeuverSettings) -> tuple[list[str], dict[str, float]]:
     """The controls of an axis that were moved on purpose over ``i0:i1``.
 
@@ -588,7 +618,7 @@ def deliberate_inputs(view: _FlightView, inputs: Sequence[str], i0: int, i1: int
     return kept, peaks
 
 
-def _activity_clusters(view: _FlightView, inputs: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> list[tuple[int, int]]:
+def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> list[tuple[int, int]]:
     """Index ranges inside ``i0:i1`` where a control departs from its trim.
 
     A sample is active when a control differs from its trim (median of the
@@ -644,7 +674,7 @@ def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: Maneuve
     s = _check(flight, settings)
     if s.segments:
         return manual_segments(s.segments, flight, aircraft, s)
-    view = _FlightView(flight, s.band_hz)
+    view = FlightView(flight, s.band_hz)
     segs: list[Segment] = []
     for spec in AXIS_SPECS:
         feats = scan_axis(view, spec, s)
@@ -724,7 +754,7 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
         outside it is a :class:`ConfigError`.
     """
     s = _check(flight, settings if settings is not None else ManeuverSettings())
-    view = _FlightView(flight, s.band_hz)
+    view = FlightView(flight, s.band_hz)
     t = view.t
     out = []
     for a, b in parse_ranges(ranges):

@@ -108,6 +108,9 @@ def test_correlation_threshold_effect():
     assert s.max_corr >= 0.9 and s.rating == "poor"
     assert s.evidence["most_correlated"] in ("alpha/de", "de/alpha")
     assert not s.evidence["criteria"]["corr_below_threshold"]
+    # with the default conditioning limits the near-collinear pair also costs a rank (HDSIdent's check)
+    d = detect_maneuvers(sf.flight, aircraft())[0]
+    assert d.condition_number > 1000 and d.evidence["effective_rank"] < len(d.evidence["regressors_excited"])
     relaxed = detect_maneuvers(sf.flight, aircraft(),
                                ManeuverSettings(corr_threshold=0.999, cond_usable=1e6, cond_good=1e6))
     assert relaxed[0].rating in ("usable", "good")
