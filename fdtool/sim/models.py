@@ -327,7 +327,7 @@ def dimensional_derivatives(
     Ma = qS * cbar * a["Cm_alpha"] / Iyy
     Mad = qS * cbar * a["Cm_alphadot"] * kc / Iyy
     Mq = qS * cbar * a["Cm_q"] * kc / Iyy
-    Mu = qS * cbar * (a["Cm_u"] + 2 * 0.0) / (Iyy * V)  # C_m1 = 0 at trim
+    Mu = qS * cbar * a["Cm_u"] / (Iyy * V)  # Roskam's (C_mu + 2 C_m1) with C_m1 = 0 at trim
 
     den = V - Zad
     out: dict[str, float] = {}

@@ -224,6 +224,12 @@ def simulate_flight(
             if lim:
                 commanded[ch] = np.clip(commanded[ch], lim[0], lim[1])
     actual = apply_to_controls(commanded, t_int, fails)
+    if lon:
+        for f in fails:
+            lim = af.limits.get("de" if f.surface.startswith("de") else f.surface)
+            if f.position_rad is not None and lim and not lim[0] <= f.position_rad <= lim[1]:
+                raise ConfigError(f"failure on {f.surface}: stuck position {math.degrees(f.position_rad):g} deg "
+                                  f"is outside sim.{'de' if f.surface.startswith('de') else f.surface}_limits_deg")
 
     # -- aerodynamics in force over time (failures) ---------------------------
     nominal = aero_derivatives(ac)

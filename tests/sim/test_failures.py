@@ -123,3 +123,8 @@ def test_linear_and_nonlinear_agree_after_a_split_failure() -> None:
         assert np.max(np.abs(a - b)) < tol * np.max(np.abs(a - a[0])), s
     # without the constant force/moment change at the trim deflection (c = (B_post - B_mixed) u0)
     # the linear model would miss the failure transient: q would be off by about 50 % of its peak
+
+
+def test_stuck_position_outside_the_surface_travel() -> None:
+    with pytest.raises(ConfigError, match="de_limits_deg"):
+        simulate_flight("f4", None, 2.0, fidelity="linear", failures="de_left:stuck@1,pos=40")
