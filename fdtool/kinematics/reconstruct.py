@@ -621,12 +621,15 @@ def reconstruct(
     time = np.concatenate([model.t[i0:i1] for (i0, i1, _, _) in segs])
 
     est = {p.name: float(th[j]) for j, p in enumerate(params) if j not in undetermined and p.kind != "x0"}
-    corrected = correct_flight(flight, est, aircraft, model.pqr_dot)
+    need_air = any(c not in flight for c in AIR) and all(c in flight for c in VEL + ATT)
+    corrected = correct_flight(flight, est, aircraft, model.pqr_dot, step_params={
+        "mode": mode, "segments": [[a, b] for (_, _, a, b) in segs],
+        "airdata_from_inertial": [c for c in AIR if c not in flight] if need_air else []})
     info.update({"mode": mode, "outputs": outputs, "inputs": list(INPUTS), "cov_type": settings.cov_type,
                  "confidence": settings.confidence, "lever_arms_m": {
                      "alpha_vane": model.r_alpha.tolist(), "beta_vane": model.r_beta.tolist(),
                      "pitot": model.r_pitot.tolist(), "accelerometer": model.r_acc.tolist()}})
-    if any(c not in flight for c in AIR) and all(c in flight for c in VEL + ATT):
+    if need_air:
         # no vanes (or no pitot): the missing air data come from inertial velocity, attitude and wind
         from .airdata import airdata_from_inertial
 
@@ -640,11 +643,6 @@ def reconstruct(
         corrected = ad.flight
         info["wind"] = ad.to_dict()
         caught.extend(ad.warnings)
-    corrected = corrected.with_step(ProcessingStep("compat", {
-        "applied": {k: v for k, v in est.items()}, "mode": mode,
-        "accelerometer_to_cg": bool(np.any(model.r_acc)),
-        "vanes_to_cg": bool(np.any(model.r_alpha) or np.any(model.r_beta) or np.any(model.r_pitot)),
-        "segments": [[a, b] for (_, _, a, b) in segs]}))
     return CompatibilityResult(
         table=table, residuals=resid, corrected=corrected, initial_states=x0_table,
         segments=[(a, b) for (_, _, a, b) in segs], time=time, measured=meas, reconstructed=recon,
@@ -792,7 +790,7 @@ def _undetermined(model: _Model, fit: dict[str, Any], free: list[int]) -> dict[i
 
 
 def correct_flight(flight: FlightData, est: dict[str, float], aircraft: AircraftConfig | None,
-                   pqr_dot: np.ndarray | None = None) -> FlightData:
+                   pqr_dot: np.ndarray | None = None, step_params: dict[str, Any] | None = None) -> FlightData:
     """Remove estimated instrument errors from a flight.
 
     Parameters
@@ -806,12 +804,15 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
         ``ax ay az`` from the accelerometer to the CG, when positions are configured.
     pqr_dot : array (3, n), optional
         Angular accelerations, rad/s² (smoothed derivative of the rates by default).
+    step_params : dict, optional
+        Extra entries of the ``compat`` processing step.
 
     Returns
     -------
     FlightData
         Same channel names, errors removed: inputs ``x − bias``, outputs ``(x − bias) / scale``,
-        delayed air data advanced by their delay.
+        delayed air data advanced by their delay.  A ``compat`` processing step records the
+        values applied and whether ``accelerometer_to_cg`` / ``vanes_to_cg`` were done.
     """
     t = flight.time
     dt = flight.dt
@@ -832,25 +833,39 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
             return np.zeros(3)
         return aircraft.sensor_position(name)
 
+    vanes_done = acc_done = False
     if all(c in new for c in ("p", "q", "r")):
         w = np.stack([new["p"], new["q"], new["r"]])
         ra, rb, rp = pos("alpha_vane"), pos("beta_vane"), pos("pitot")
-        if all(c in new for c in AIR) and (np.any(ra) or np.any(rb) or np.any(rp)):
+        have = [c for c in ("alpha", "beta") if c in new]
+        if "V" in new and have and (np.any(ra) or np.any(rb) or np.any(rp)):
             # the CG air data that the pitot and vanes would read as measured: fixed-point
-            # iteration in air-data space (the lever-arm terms are small, it converges in a few steps)
-            V, a, b = new["V"], new["alpha"], new["beta"]
+            # iteration in air-data space (the lever-arm terms are small, it converges in a few
+            # steps); a missing angle is taken as zero for the velocity and not written back
+            V = new["V"]
+            a = new.get("alpha", np.zeros_like(V))
+            b = new.get("beta", np.zeros_like(V))
             Vc, ac, bc = V.copy(), a.copy(), b.copy()
             for _ in range(5):
                 Vs, As, Bs = eq.vane_angles(eq.body_velocity(Vc, ac, bc), w, ra, rb, rp)
                 Vc, ac, bc = Vc + (V - Vs), ac + (a - As), bc + (b - Bs)
-            new["V"], new["alpha"], new["beta"] = Vc, ac, bc
+            new["V"] = Vc
+            if "alpha" in new:
+                new["alpha"] = ac
+            if "beta" in new:
+                new["beta"] = bc
+            vanes_done = True
         ra_acc = pos("accelerometer") if (aircraft is not None and "accelerometer" in aircraft.sensors) else pos("imu")
         if all(c in new for c in ("ax", "ay", "az")) and np.any(ra_acc):
             wd = pqr_dot if pqr_dot is not None else np.stack([_deriv(x, dt) for x in w])
             a = eq.accel_to_cg(np.stack([new["ax"], new["ay"], new["az"]]), w, wd, ra_acc)
             new["ax"], new["ay"], new["az"] = a
+            acc_done = True
     chans = [flight[c].replace(values=v) for c, v in new.items()]
-    return flight.with_channels(chans)
+    # later stages read these flags so that lever arms are not corrected twice
+    params = {"applied": dict(est), "accelerometer_to_cg": acc_done, "vanes_to_cg": vanes_done}
+    params.update(step_params or {})
+    return flight.with_channels(chans, ProcessingStep("compat", params))
 
 
 __all__ = ["reconstruct", "correct_flight", "known_parameters"]

@@ -177,3 +177,22 @@ def test_wind_and_delay_estimation():
     for p, row in tb.iterrows():
         assert row["determined"], p
         assert abs(row["value"] - truth.get(p, 1.0 if p.endswith("_scale") else 0.0)) < 3 * row["stderr"], p
+
+
+def test_corrected_flight_records_lever_arm_corrections():
+    """Later stages read the compat step so that lever arms are not corrected twice."""
+    ac = _aircraft(alpha_vane=VANE_A, accelerometer=ACCEL)
+    fl, tr = make_flight(14, vane_alpha=VANE_A, accel_pos=ACCEL, duration_s=10.0,
+                         channels=("p", "q", "r", "ax", "ay", "az", "phi", "theta", "V", "alpha"))
+    res = reconstruct(fl, ac)
+    step = res.corrected.history[-1]
+    assert step.name == "compat"
+    assert step.params["accelerometer_to_cg"] and step.params["vanes_to_cg"]
+    assert set(step.params["applied"]) == set(res.table["parameter"])
+    # alpha moved to the CG although there is no beta channel: the time-varying lever-arm
+    # effect (q x / V, about ±0.5 deg here) is gone; the offset is the alpha_bias uncertainty
+    err = res.corrected.values("alpha") - tr["alpha"]
+    assert np.std(err) < 0.15 * DEG
+    assert abs(np.mean(err)) < 3 * res.stderr("alpha_bias") + 0.05 * DEG
+    plain = reconstruct(fl, None).corrected.history[-1]
+    assert not plain.params["accelerometer_to_cg"] and not plain.params["vanes_to_cg"]
