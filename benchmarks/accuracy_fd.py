@@ -114,7 +114,8 @@ def calibration(seeds: int) -> bool:
         for i, name in enumerate(("a", "q", "u")):
             c = float(np.mean(np.array(cov)[:, i]))
             ok &= 0.90 <= c <= 0.98
-            print(f"{rho:>5.2f} {name:<6} {np.mean(se, axis=0)[i] / sc[i]:>7.2f} {np.mean(sec, axis=0)[i] / sc[i]:>8.2f} "
+            r_col, r_conv = np.mean(se, axis=0)[i] / sc[i], np.mean(sec, axis=0)[i] / sc[i]
+            print(f"{rho:>5.2f} {name:<6} {r_col:>7.2f} {r_conv:>8.2f} "
                   f"{c:>10.1%} {np.mean(np.array(covc)[:, i]):>11.1%}")
     print()
     Xs, theta, f = _short_segments_problem()

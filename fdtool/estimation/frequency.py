@@ -65,7 +65,8 @@ from ..dsp.fourier import fourier_transform
 from ..errors import ConfigError, EstimationError, IdentifiabilityWarning
 from .results import DerivativeTable, EstimationResult
 
-__all__ = ["fit_frequency_domain", "fit_state_space_row", "state_row_problem", "frequency_grid", "BOUNDARY", "STATE_ROW_PREFIX"]
+__all__ = ["fit_frequency_domain", "fit_state_space_row", "state_row_problem", "input_zoh_mask", "frequency_grid",
+           "BOUNDARY", "STATE_ROW_PREFIX"]
 
 BOUNDARY = ("estimate", "measured", "ignore")
 COV_TYPES = ("colored", "conventional")

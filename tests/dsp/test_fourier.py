@@ -115,7 +115,8 @@ def test_bad_input() -> None:
 def test_zoh_transform_of_held_steps() -> None:
     # A doublet held between samples: x = 1 on [1, 1.5), −1 on [1.5, 2), else 0.
     t = np.arange(N) * DT
-    x = np.where((t >= 1.0 - 1e-9) & (t < 1.5 - 1e-9), 1.0, 0.0) - np.where((t >= 1.5 - 1e-9) & (t < 2.0 - 1e-9), 1.0, 0.0)
+    k = np.round(t / DT)
+    x = np.where((k >= 50) & (k < 75), 1.0, 0.0) - np.where((k >= 75) & (k < 100), 1.0, 0.0)
 
     def box(a: float, b: float) -> np.ndarray:
         return (np.exp(-1j * W * a) - np.exp(-1j * W * b)) / (1j * W)
