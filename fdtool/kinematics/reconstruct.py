@@ -18,7 +18,13 @@ truncated where they die out and tapered (Bartlett) so that the estimate stays
 positive.  With white residuals the two agree; real flight residuals are
 coloured (turbulence, unmodelled sensor dynamics), where the CRB is optimistic
 by factors of 2–5, so ``cov_type = "colored"`` (the default) reports the
-corrected one.
+corrected one.  Output error also treats the measured rates and accelerations as
+exact; their noise integrates into random walks of the reconstructed attitude and
+velocity that the fit absorbs into the biases (where no residual-based correction
+can see it), so the covariance of that effect, found by propagating white noise of
+the level measured on each input (:mod:`fdtool.kinematics.covariance`), is added to
+``stderr`` (not to ``stderr_conventional``).  On simulated flights this brings the
+95 % intervals from about 65 % to 95 % coverage.
 
 Parameters the data cannot determine are found from the eigen-decomposition of
 the normalised information matrix (near-singular directions) and from standard

@@ -44,9 +44,11 @@ class CompatibilityResult:
         One row per instrument-error parameter: ``parameter, value, stderr, ci_low, ci_high,
         significant, determined`` plus ``nominal`` (value meaning "no error": 1 for scale
         factors, 0 otherwise), ``stderr_conventional`` (Cramér–Rao bound, white residuals),
-        ``unit`` (SI) and ``note``.  ``stderr`` is the standard error the intervals use
-        (see ``cov_type``).  Undetermined parameters have ``value = NaN`` and
-        ``determined = False``.
+        ``unit`` (SI) and ``note``.  ``stderr`` is the standard error the intervals use:
+        coloured-residual corrected (or the CRB with ``cov_type = "conventional"``) plus
+        the effect of noise on the measured rates and accelerations.  ``significant``
+        means ``|value − nominal| > z·stderr`` at the confidence level.  Undetermined
+        parameters have ``value = NaN`` and ``determined = False``.
     residuals : dict
         Per output channel: ``rms``, ``mean``, ``std`` of measured − reconstructed (SI units)
         and ``unit``.
