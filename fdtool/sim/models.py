@@ -70,22 +70,29 @@ STATES = ("alpha", "V", "q", "theta", "beta", "p", "r", "phi", "psi")
 INPUTS = ("de_left", "de_right", "da", "dr", "throttle")
 
 
-def reference_config(name: str) -> AircraftConfig:
-    """One of the shipped reference aircraft (``"f4"``, ``"b747"``, ``"aerosonde"``).
+def reference_config(name: "str | Path | AircraftConfig") -> AircraftConfig:
+    """An aircraft config by path, or one of the reference aircraft by name (``"f4"``, ``"b747"``, ``"aerosonde"``).
+
+    A bare name is looked up in the repository's ``configs/`` (source checkout or
+    editable install) and then in ``./configs`` of the working directory (an
+    installed fdtool run from a checkout).
 
     Parameters
     ----------
-    name : str
-        Config stem in ``configs/``, or a path to any aircraft config.
+    name : str, Path or AircraftConfig
+        Config stem, or a path to any aircraft config.
     """
+    if isinstance(name, AircraftConfig):
+        return name
     p = Path(name)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.exists() or len(p.parts) > 1:
         return load_aircraft(p)
-    path = CONFIG_DIR / f"{name}.toml"
-    if not path.exists():
-        known = sorted(q.stem for q in CONFIG_DIR.glob("*.toml"))
-        raise ConfigError(f"no reference aircraft {name!r} (known: {', '.join(known)})")
-    return load_aircraft(path)
+    for folder in (CONFIG_DIR, Path.cwd() / "configs"):
+        path = folder / f"{p.name}.toml"
+        if path.exists():
+            return load_aircraft(path)
+    known = sorted({q.stem for d in (CONFIG_DIR, Path.cwd() / "configs") if d.is_dir() for q in d.glob("*.toml")})
+    raise ConfigError(f"no aircraft config {str(name)!r} (give a path, or one of: {', '.join(known) or 'none found'})")
 
 
 def sim_table(ac: AircraftConfig) -> Mapping[str, Any]:

@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..aircraft import AircraftConfig, load_aircraft
+from ..aircraft import AircraftConfig
 from ..channels import CANONICAL
 from ..errors import ConfigError
 from ..flight import Channel, FlightData, ProcessingStep
@@ -33,6 +33,7 @@ from .models import (
     flight_condition,
     has_longitudinal_aero,
     lateral_nondimensional_from_state_space,
+    reference_config,
     sim_table,
     state_space_lateral_from_config,
 )
@@ -148,7 +149,7 @@ def simulate_flight(
     from . import inputs as _inputs
     from .sensors import apply_sensors
 
-    ac = load_aircraft(aircraft)
+    ac = reference_config(aircraft)
     where = ac.path or ac.name
     if fidelity not in ("nonlinear", "linear"):
         raise ConfigError(f"fidelity must be 'nonlinear' or 'linear', got {fidelity!r}")

@@ -140,8 +140,18 @@ def test_missing_flight_condition_is_an_error(tmp_path) -> None:
                  '[mass]\nmass_kg=1\nIxx_kgm2=1\nIyy_kgm2=1\nIzz_kgm2=1\n')
     with pytest.raises(ConfigError, match="flight_condition.V_mps"):
         flight_condition(AircraftConfig.from_toml(p))
-    with pytest.raises(ConfigError, match="no reference aircraft"):
+    with pytest.raises(ConfigError, match="no aircraft config 'concorde'.*f4"):
         reference_config("concorde")
+
+
+def test_bare_names_are_found_in_the_working_directory(tmp_path, monkeypatch, configs_dir) -> None:
+    import fdtool.sim.models as models
+
+    monkeypatch.setattr(models, "CONFIG_DIR", tmp_path / "nowhere")  # as in a non-editable install
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "configs" / "f4.toml").write_text((configs_dir / "f4.toml").read_text())
+    monkeypatch.chdir(tmp_path)
+    assert reference_config("f4").name == "F-4"
 
 
 def test_unknown_convention() -> None:
