@@ -103,14 +103,18 @@ def fit_equation_error(
     settings : EstimationSettings, optional
         ``confidence``, ``cov_type`` (the standard error the intervals use) and
         ``stepwise`` (choose the regressors among the model's by stepwise regression).
+        With ``cov_type = "colored"`` the corrected standard error is never reported
+        below the conventional one, carries the small-sample factor
+        sqrt(N_eff/(N_eff − n)) with N_eff = N (σ_conv/σ_col)², and ``table.dof`` is the
+        effective degrees of freedom min(N_eff) − n that the t intervals use.
 
     Returns
     -------
     EstimationResult
         ``method = "ee"``; ``table.stderr`` is the coloured-residual corrected standard
         error unless ``cov_type = "conventional"``; ``fit`` has r2, s, pse,
-        condition_number, n, dof, se_ratio (mean corrected / conventional) and
-        max_abs_corr.
+        condition_number, n, dof (N − n), dof_effective (the table's), se_ratio (mean raw
+        corrected / conventional) and max_abs_corr.
 
     Raises
     ------
@@ -154,9 +158,30 @@ def fit_equation_error(
     names += _bias_names(spec, nb) if nb else []
     units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
     use_colored = settings.cov_type == "colored"
-    cov = fit.cov_colored if use_colored else fit.cov_conventional
-    se = fit.stderr_colored if use_colored else fit.stderr_conventional
-    table = DerivativeTable(tuple(names), fit.theta, se, fit.stderr_conventional, cov, fit.dof,
+    if use_colored:
+        # The residual-autocorrelation estimate is itself noisy and, on short records,
+        # biased low (the residuals are orthogonal to the regressors); below the
+        # conventional value it says "whiter than white", which is sampling error.
+        # The conventional standard error is therefore a floor (the raw corrected ones
+        # stay in extra["stderr_colored"]).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.where(fit.stderr_colored > 0, fit.stderr_conventional / fit.stderr_colored, 1.0)
+        k = np.maximum(k, 1.0)
+        # Small-sample correction, the coloured analogue of s² = SSE/(N − n): each
+        # parameter's effective number of independent samples is N_eff = N (σ_conv/σ_col)²;
+        # its variance is scaled by N_eff/(N_eff − n), and the intervals use Student t
+        # with the effective degrees of freedom of the least determined parameter.
+        npar = X.shape[1]
+        ratio = fit.stderr_colored * k / np.where(fit.stderr_conventional > 0, fit.stderr_conventional, 1.0)
+        neff = np.minimum(fit.n / np.maximum(ratio, 1.0) ** 2, float(fit.n))
+        k = k * np.sqrt(neff / np.maximum(neff - npar, 1.0))
+        cov = fit.cov_colored * np.outer(k, k)
+        se = fit.stderr_colored * k
+        dof_eff = int(max(1, np.floor(np.min(neff)) - npar))
+    else:
+        cov, se = fit.cov_conventional, fit.stderr_conventional
+        dof_eff = fit.dof
+    table = DerivativeTable(tuple(names), fit.theta, se, fit.stderr_conventional, cov, dof_eff,
                             settings.confidence, "ee", "colored" if use_colored else "conventional",
                             tuple(units), spec.name)
     nr = len(regs)
@@ -179,7 +204,7 @@ def fit_equation_error(
                       stacklevel=2)
     stats = {
         "r2": fit.r2, "s": float(np.sqrt(fit.s2)), "pse": fit.pse, "condition_number": fit.condition_number,
-        "n": fit.n, "dof": fit.dof, "se_ratio": float(np.nanmean(ratio)), "max_abs_corr": max_corr,
+        "n": fit.n, "dof": fit.dof, "dof_effective": dof_eff, "se_ratio": float(np.nanmean(ratio)), "max_abs_corr": max_corr,
         "n_segments": len(datas),
     }
     time = np.concatenate([d.time for d in datas])

@@ -134,6 +134,7 @@ def test_state_space_rows() -> None:
     assert r.table.units[r.table.index("M_q")] == "1/s"
 
 
+@pytest.mark.slow
 def test_calibration_small() -> None:
     """40 seeded flights with coloured residuals: corrected intervals cover the truth (benchmarks/ has 200)."""
     hit, hit_conv, n = 0, 0, 0
