@@ -14,7 +14,6 @@ and Jategaonkar ``.mat`` files in ../shared/flight-data (not copied).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fdtool.aircraft import AircraftConfig, Sensor
+from fdtool.aircraft import Sensor
 from fdtool.errors import EstimationError
 from fdtool.estimation.coefficients import (aero_moments, compute_coefficients, force_coefficients,
                                             nondimensional_rates)
 from fdtool.flight import Channel, FlightData
 
-from .helpers import F4, TRUTH, simulate
+from .helpers import F4, simulate
 
 
 def test_moments_with_product_of_inertia() -> None:
