@@ -162,7 +162,8 @@ def estimate_wind(vned: np.ndarray, phi: np.ndarray, theta: np.ndarray, psi: np.
 
 
 def airdata_from_inertial(flight: FlightData, confidence: float = 0.95,
-                          wind: tuple[float, float, float] | None = None) -> AirDataResult:
+                          wind: tuple[float, float, float] | None = None,
+                          wind_source: str = "given") -> AirDataResult:
     """Add V, α, β (and the wind) to a flight that has inertial velocity and attitude.
 
     Parameters
@@ -174,6 +175,8 @@ def airdata_from_inertial(flight: FlightData, confidence: float = 0.95,
         Level of the wind's confidence intervals.
     wind : (float, float, float), optional
         Known wind north, east, down (m/s); estimated when omitted.
+    wind_source : str
+        Where a known ``wind`` comes from (recorded as the method).
 
     Returns
     -------
@@ -196,7 +199,7 @@ def airdata_from_inertial(flight: FlightData, confidence: float = 0.95,
     if wind is not None:
         W = np.asarray(wind, dtype=float)
         se = np.zeros(3)
-        method, det = "given", True
+        method, det = wind_source, True
     else:
         W, se, method, det = estimate_wind(vned, phi, theta, psi, flight.values("V") if "V" in flight else None)
         if not det:

@@ -324,8 +324,10 @@ def _choose_outputs(flight: FlightData, settings: CompatSettings,
                 f"compat: flight {flight.flight_id!r} has neither air data (V, alpha, beta) nor inertial "
                 f"velocity (vn, ve, vd); nothing to reconstruct")
     elif all(c in flight for c in VEL):
-        # inertial velocity differs from the air-relative one by the wind: fit it only with the wind
-        if settings.wind:
+        # inertial velocity differs from the air-relative one by the wind: fit it only with the
+        # wind, which is estimated when asked for or when a vane is missing (the no-vane case
+        # needs it: V, α, β then come from the inertial velocity)
+        if settings.wind or any(c not in flight for c in AIR):
             outs = outs + list(VEL)
         else:
             skipped.append(("inertial velocity (vn, ve, vd) fit", "compat.wind = false; with air data the "
@@ -362,8 +364,9 @@ def _default_set(outputs: list[str], mode: str, settings: CompatSettings, flight
     names += [f"{c}_scale" for c in ("phi", "theta") if c in outputs and excited(c)]
     if settings.delays:
         names += [f"{c}_delay" for c in AIR if c in outputs]
-    if settings.wind and mode == "air data" and all(c in outputs for c in VEL):
-        names += ["wind_n", "wind_e", "wind_d"]
+    if mode == "air data" and all(c in outputs for c in VEL):
+        # the vertical wind is separable from the vertical air velocity only with an α vane
+        names += ["wind_n", "wind_e"] + (["wind_d"] if "alpha" in outputs else [])
     return names
 
 
@@ -565,7 +568,7 @@ def reconstruct(
             warnings.simplefilter("always")
             fit = _fit(model, th.copy(), free, mask, settings)
         th = fit["theta"]
-        new = _undetermined(model, fit, free)
+        new = _undetermined(model, fit, free, settings.cov_type)
         result = fit
         if not new or len(free) <= 1:
             break
@@ -641,10 +644,15 @@ def reconstruct(
 
         if "wind_n" in est:  # the output-error fit estimated the wind already
             ad = airdata_from_inertial(corrected, confidence=settings.confidence,
-                                       wind=(est["wind_n"], est["wind_e"], est.get("wind_d", 0.0)))
+                                       wind=(est["wind_n"], est["wind_e"], est.get("wind_d", 0.0)),
+                                       wind_source="output-error fit")
         else:
+            # the direct wind-triangle / zero-sideslip estimate (no integration) replaces an
+            # output-error wind the data could not determine
             ad = airdata_from_inertial(corrected, confidence=settings.confidence)
-            rows.extend(ad.rows())
+            new_rows = ad.rows()
+            names = {r["parameter"] for r in new_rows}
+            rows = [r for r in rows if r["parameter"] not in names] + new_rows
             table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
         corrected = ad.flight
         info["wind"] = ad.to_dict()
@@ -761,7 +769,7 @@ def _fit(model: _Model, th: np.ndarray, free: list[int], mask: list[np.ndarray],
                      "input_noise_std": {c: float(v) for c, v in zip(INPUTS, sig_in)}}}
 
 
-def _undetermined(model: _Model, fit: dict[str, Any], free: list[int]) -> dict[int, str]:
+def _undetermined(model: _Model, fit: dict[str, Any], free: list[int], cov_type: str) -> dict[int, str]:
     """Free parameters the data cannot determine: near-singular directions, huge σ, no sensitivity."""
     params = model.params
     Mn = fit["Mn"]
@@ -783,7 +791,9 @@ def _undetermined(model: _Model, fit: dict[str, Any], free: list[int]) -> dict[i
         out[free[pick]] = ("near-singular information matrix" +
                            (f", confounded with {', '.join(others)}" if others else ""))
         return out
-    se = np.sqrt(np.maximum(np.diag(fit["cov_crb"]), 0.0))
+    # the standard error that will be reported (output noise plus input noise) decides
+    cov = (fit["cov_colored"] if cov_type == "colored" else fit["cov_crb"]) + fit["cov_input"]
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     for i, j in enumerate(free):
         p = params[j]
         if se[i] > p.limit:

@@ -55,9 +55,13 @@ def test_pitot_without_vanes_uses_the_wind_triangle():
     ch = INERTIAL + ("V",)
     fl, tr = make_flight(42, channels=ch, wind_ned=WIND, duration_s=30.0)
     res = reconstruct(fl, None)
-    assert res.info["wind"]["method"] == "airspeed"
+    # with a pitot, the inertial velocity and the wind join the output-error fit
+    assert res.info["wind"]["method"] == "output-error fit"
+    assert "vn" in res.residuals
     tb = res.table.set_index("parameter")
-    assert "V_bias" in tb.index and "alpha_bias" not in tb.index
+    assert "V_bias" in tb.index and "alpha_bias" not in tb.index and "wind_d" not in tb.index
+    for k, p in enumerate(("wind_n", "wind_e")):
+        assert abs(tb.loc[p, "value"] - WIND[k]) < 3 * tb.loc[p, "stderr"], p
     c = res.corrected
     # the measured (bias-corrected) airspeed is kept, alpha and beta are added
     assert np.sqrt(np.mean((c.values("V") - tr["V"]) ** 2)) < 1.0
