@@ -185,3 +185,22 @@ def test_fd_failure_keeps_ee_result() -> None:
     assert [r.method for r in res] == ["ee"] and "frequency-domain fit failed" in res[0].warnings[-1]
     with pytest.raises(EstimationError):
         estimate(fl, ac, [(0.0, 10.0)], EstimationSettings(methods=("fd",), **one_freq))
+
+
+def test_fd_uses_j_omega_when_accelerations_not_logged() -> None:
+    """Without logged angular accelerations the frequency domain needs no numerical differentiation.
+
+    The rates are noise-free here (the simulated noise sits on the logged accelerations),
+    so the tolerance is 4 σ plus 1 % for the transform's discretisation.
+    """
+    fl, ac, th = simulate(14, duration=20.0, coloured_noise=0.003, log_accels=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = estimate(fl, ac, [(0.0, 20.0)], EstimationSettings(methods=("fd",), models=("Cm", "Cn", "q_dot")))
+    for r in res[:2]:
+        for n in r.table.names:
+            assert abs(r.table.value(n) - th[n]) < 4 * r.table.se(n) + 0.01 * abs(th[n]), (n, r.table.value(n), th[n])
+    from .helpers import QBAR0
+    k = QBAR0 * ac.wing_area_m2 * ac.chord_m / ac.Iyy_kgm2
+    qd = res[2].table
+    assert abs(qd.value("M_alpha") - k * th["Cm_alpha"]) < 4 * qd.se("M_alpha") + 0.01 * abs(k * th["Cm_alpha"])
