@@ -251,6 +251,44 @@ def _analysis_rate(flight: Any, settings: Settings, names: Sequence[str]) -> flo
     return float(round(min(max(rates), rs.max_rate_hz), 6))
 
 
+#: scale factors outside this range are not instrument errors but a failed reconstruction
+#: (an air-data scale error of more than about 20 % would be seen on the ground)
+SCALE_PLAUSIBLE = (0.8, 1.25)
+
+
+def merge_ranges(segments: Sequence[Any]) -> list[tuple[float, float]]:
+    """Time ranges (s) of the segments with overlaps merged, in time order.
+
+    A multi-axis maneuver is found once per axis; fitting its time range twice
+    would double-count the data in the compatibility fit.
+    """
+    ranges = sorted((float(s.t_start), float(s.t_end)) for s in segments)
+    out: list[tuple[float, float]] = []
+    for a, b in ranges:
+        if out and a <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return out
+
+
+def implausible_corrections(compat: Any) -> list[str]:
+    """Estimated scale factors of a compatibility result outside :data:`SCALE_PLAUSIBLE` ("alpha_scale = 0.33")."""
+    tab = getattr(compat, "table", None)
+    if tab is None or not hasattr(tab, "iterrows"):
+        return []
+    bad = []
+    for _, row in tab.iterrows():
+        name = str(row.get("parameter", ""))
+        try:
+            v = float(row.get("value"))
+        except (TypeError, ValueError):
+            continue
+        if name.endswith("_scale") and v == v and not SCALE_PLAUSIBLE[0] <= v <= SCALE_PLAUSIBLE[1]:
+            bad.append(f"{name} = {v:.3g}")
+    return bad
+
+
 def _load_truth(path: Path) -> dict | None:
     """The simulator's ``<log>.truth.json`` beside the log, when there is one."""
     p = Path(str(path) + ".truth.json")
@@ -376,10 +414,15 @@ def process_flight(
         compat = None
         if settings.compat.enabled:
             reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
-            compat = timed("compat", reconstruct, flight, ac, settings.compat,
-                           segments=[(float(s.t_start), float(s.t_end)) for s in usable])
+            compat = timed("compat", reconstruct, flight, ac, settings.compat, segments=merge_ranges(usable))
             collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
-            if settings.compat.apply and getattr(compat, "corrected", None) is not None:
+            implausible = implausible_corrections(compat)
+            if implausible:
+                collected.append(
+                    f"compat: corrections not applied: {', '.join(implausible)} outside "
+                    f"[{SCALE_PLAUSIBLE[0]:g}, {SCALE_PLAUSIBLE[1]:g}]; the kinematic model does not explain "
+                    f"the air data (turbulence, wind, or a wrong sensor position?) - check compat.json")
+            elif settings.compat.apply and getattr(compat, "corrected", None) is not None:
                 flight = compat.corrected
 
         estimate = need("estimation", "fdtool.estimation", "estimate")
@@ -577,6 +620,23 @@ def exit_code(outcomes: Sequence[FlightOutcome]) -> int:
     return 1
 
 
+#: modules of the stages, imported before workers are forked
+STAGE_MODULES = ("fdtool.io", "fdtool.kinematics", "fdtool.maneuvers", "fdtool.estimation", "fdtool.report",
+                 "fdtool.report.figures", "fdtool.report.html")
+
+
+def _preload() -> None:
+    """Import the stages once in this process before a pool forks: the workers then share the
+    parent's code (no per-worker import cost, and every flight of a batch runs the same code)."""
+    import importlib
+
+    for m in STAGE_MODULES:
+        try:
+            importlib.import_module(m)
+        except ImportError:  # reported per flight by process_flight, with the stage's name
+            pass
+
+
 def _job(args: tuple) -> dict[str, Any]:
     """One flight in a worker process (top level so that it pickles)."""
     path, aircraft, settings, out_dir, overwrite, command_line, progress = args
@@ -685,6 +745,7 @@ def run_batch(
             todo.append(i)
 
     n_done = len(paths) - len(todo)
+    _preload()
     with make_executor(executor, jobs=jobs, scheduler=scheduler) as ex:
         # stage-by-stage progress only when the flights run here (a callback does not travel to workers)
         sp = stage_progress if isinstance(ex, SerialExecutor) else None

@@ -1,0 +1,75 @@
+"""Sample flights (sample_data/*.truth.json) and their aircraft configs, identified once per session."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SAMPLES = REPO / "sample_data"
+
+
+def sample_flights() -> list[tuple[Path, Path, dict]]:
+    """(log, aircraft config, truth) of every bundled sample flight."""
+    from fdtool.aircraft import AircraftConfig
+
+    configs = {}
+    for c in sorted((REPO / "configs").glob("*.toml")):
+        try:
+            configs[c] = AircraftConfig.from_toml(c)
+        except Exception:  # configs that are not aircraft (analysis settings)
+            continue
+    out = []
+    for tf in sorted(SAMPLES.glob("*.truth.json")):
+        log = Path(str(tf)[: -len(".truth.json")])
+        if not log.exists():
+            continue
+        truth = json.loads(tf.read_text())
+        cfg = truth.get("config") or truth.get("aircraft_config")
+        path = (REPO / cfg) if isinstance(cfg, str) and (REPO / cfg).exists() else None
+        if path is None:
+            name = truth.get("aircraft")
+            name = name.get("name") if isinstance(name, dict) else name
+            cands = [c for c, ac in configs.items() if ac.name == name]
+            # several configs of one aircraft (f4.toml, f4_failure.toml): the one named like the log
+            cands.sort(key=lambda c: (not log.name.startswith(c.stem), c.stem != log.name.split("_")[0], c.name))
+            path = cands[0] if cands else None
+        if path is not None:
+            out.append((log, path, truth))
+    return out
+
+
+@pytest.fixture(scope="session")
+def samples() -> list[tuple[Path, Path, dict]]:
+    s = sample_flights()
+    if not s:
+        pytest.skip("no sample flights in sample_data/ yet")
+    return s
+
+
+def _identify(args: list[str]) -> int:
+    """``fdtool identify ARGS`` in this process; the exit status."""
+    from fdtool.cli.main import main
+
+    try:
+        main(args)
+    except SystemExit as e:
+        return int(e.code or 0)
+    return 0
+
+
+@pytest.fixture(scope="session")
+def identified(samples, tmp_path_factory) -> dict[str, tuple[Path, Path, dict, int]]:
+    """Every sample flight through `fdtool identify` (the CLI; two flights at a time, each its own
+    command line as a user would run it): flight id -> (results dir, log, truth, exit status)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = tmp_path_factory.mktemp("identify")
+    argv = [["identify", str(log), "--aircraft", str(cfg), "--out", str(out), "-q"] for log, cfg, _ in samples]
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as ex:
+        codes = list(ex.map(_identify, argv))
+    return {log.name.split(".")[0]: (out / log.name.split(".")[0], log, truth, code)
+            for (log, cfg, truth), code in zip(samples, codes)}
