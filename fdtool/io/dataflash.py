@@ -92,7 +92,8 @@ def read_dataflash(path: str | Path, messages: Iterable[str] | None = None) -> F
     FlightData
         Channels ``<MSG>/<field>`` or ``<MSG>[<instance>]/<field>``, times from
         ``TimeUS`` in s from the earliest sample; parameters (PARM) and text
-        messages (MSG) in ``meta["dataflash"]``.
+        messages (MSG) in ``meta["dataflash"]``; ``meta["start_time_ns"]`` from the
+        GPS week and time of week of the first 3-D fix, else None.
 
     Raises
     ------
@@ -226,5 +227,32 @@ def _extract(p: Path, log: Any, want: set[str] | None) -> FlightData:
         raise ReaderError(f"{p}: no timed messages in the DataFlash log")
     extras = {"parameters": params, "messages": texts, "skipped": skipped,
               "types": {f.name: len(log.offsets[t]) for t, f in formats.items() if log.offsets[t]}}
-    return build_flight(raw, fmt="dataflash", path=p, sha256=sha256_file(p), time_unit="ns", epoch=False,
-                        extras=extras, options={"messages": sorted(want) if want else None})
+    flight = build_flight(raw, fmt="dataflash", path=p, sha256=sha256_file(p), time_unit="ns", epoch=False,
+                          extras=extras, options={"messages": sorted(want) if want else None})
+    start = gps_start_time_ns(flight)
+    return flight.with_meta(start_time_ns=start) if start is not None else flight
+
+
+GPS_EPOCH_NS = 315_964_800 * 1_000_000_000  # 1980-01-06T00:00:00Z
+GPS_UTC_LEAP_S = 18  # GPS - UTC since 2017-01-01
+
+
+def gps_start_time_ns(flight: FlightData) -> int | None:
+    """UTC epoch ns of t = 0 from the first GPS sample with a 3-D fix (GPS week ``GWk``, ms of week ``GMS``).
+
+    Returns None when the log has no GPS time.  GPS time is converted to UTC with
+    the 18 s leap-second offset in force since 2017.
+    """
+    for inst in ("GPS", "GPS[0]"):
+        names = [f"{inst}/{k}" for k in ("GWk", "GMS", "Status")]
+        if not all(n in flight for n in names):
+            continue
+        wk, ms, st = (flight[n] for n in names)
+        ok = np.flatnonzero((st.values >= 3) & (wk.values > 0))
+        if ok.size == 0:
+            continue
+        i = int(ok[0])
+        utc_ns = GPS_EPOCH_NS + int(wk.values[i]) * 604_800 * 1_000_000_000 + int(ms.values[i]) * 1_000_000 \
+            - GPS_UTC_LEAP_S * 1_000_000_000
+        return utc_ns - int(round(float(wk.time[i]) * 1e9))
+    return None

@@ -63,8 +63,9 @@ def read_ulog(path: str | Path, topics: Iterable[str] | None = None) -> FlightDa
     -------
     FlightData
         Channels ``<topic>/<field>`` (``<topic>_<k>/<field>`` for instance k > 0),
-        times in s from the earliest sample; ``meta["start_time_ns"]`` is None (the
-        clock is time since boot; ``meta["ulog"]["start_timestamp_us"]`` keeps it).
+        times in s from the earliest sample (the log's clock is time since boot;
+        ``meta["ulog"]["clock_t0_ns"]`` keeps it); ``meta["start_time_ns"]`` from the
+        GPS UTC time (``time_utc_usec``) when the log has one, else None.
 
     Raises
     ------
@@ -122,5 +123,20 @@ def read_ulog(path: str | Path, topics: Iterable[str] | None = None) -> FlightDa
         "dropouts": [{"timestamp_us": int(x.timestamp), "duration_ms": int(x.duration)} for x in ulog.dropouts],
         "topics": topic_meta,
     }
-    return build_flight(raw, fmt="ulog", path=p, sha256=sha256_file(p), time_unit="ns", epoch=False,
-                        extras=extras, options={"topics": sorted(topics) if topics is not None else None})
+    flight = build_flight(raw, fmt="ulog", path=p, sha256=sha256_file(p), time_unit="ns", epoch=False,
+                          extras=extras, options={"topics": sorted(topics) if topics is not None else None})
+    start = gps_start_time_ns(flight)
+    return flight.with_meta(start_time_ns=start) if start is not None else flight
+
+
+def gps_start_time_ns(flight: FlightData) -> int | None:
+    """UTC epoch ns of t = 0 from the first GPS sample with a UTC time (``time_utc_usec``); None without one."""
+    for topic in ("vehicle_gps_position", "sensor_gps"):
+        name = f"{topic}/time_utc_usec"
+        if name in flight:
+            c = flight[name]
+            ok = np.flatnonzero(c.values > 0)
+            if ok.size:
+                i = int(ok[0])
+                return int(c.values[i]) * 1000 - int(round(float(c.time[i]) * 1e9))
+    return None

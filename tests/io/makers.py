@@ -70,7 +70,7 @@ def _ulog_msg(msg_type: bytes, payload: bytes) -> bytes:
     return struct.pack("<HB", len(payload), msg_type[0]) + payload
 
 
-def make_ulog(path: Path, n_att: int = 200, n_air: int = 40) -> tuple[Path, dict]:
+def make_ulog(path: Path, n_att: int = 200, n_air: int = 40, gps_utc_us: int | None = None) -> tuple[Path, dict]:
     """A small ULog: header, flag bits, formats, a parameter, two subscriptions, data, a text message.
 
     Layout from the ULog specification (docs.px4.io "ULog File Format"):
@@ -85,12 +85,15 @@ def make_ulog(path: Path, n_att: int = 200, n_air: int = 40) -> tuple[Path, dict
     out += _ulog_msg(b"I", bytes([len(b"char[4] sys_name")]) + b"char[4] sys_name" + b"PX4 ")
     out += _ulog_msg(b"F", b"vehicle_attitude:uint64_t timestamp;float[4] q;float rollspeed;uint8_t[3] _padding0;")
     out += _ulog_msg(b"F", b"airspeed:uint64_t timestamp;float true_airspeed_m_s;float confidence;")
+    out += _ulog_msg(b"F", b"vehicle_gps_position:uint64_t timestamp;uint64_t time_utc_usec;")
     key = b"float MPC_XY_VEL_MAX"
     out += _ulog_msg(b"P", bytes([len(key)]) + key + struct.pack("<f", 12.5))
     # A: multi_id u8, msg_id u16, name
     out += _ulog_msg(b"A", struct.pack("<BH", 0, 0) + b"vehicle_attitude")
     out += _ulog_msg(b"A", struct.pack("<BH", 0, 1) + b"airspeed")
     out += _ulog_msg(b"A", struct.pack("<BH", 1, 2) + b"airspeed")
+    if gps_utc_us is not None:
+        out += _ulog_msg(b"A", struct.pack("<BH", 0, 3) + b"vehicle_gps_position")
     rng = np.random.default_rng(5)
     t_att = start_us + 5000 + np.arange(n_att) * 4000          # 250 Hz
     t_air = start_us + 7000 + np.arange(n_air) * 25000         # 40 Hz
@@ -104,6 +107,11 @@ def make_ulog(path: Path, n_att: int = 200, n_air: int = 40) -> tuple[Path, dict
     for i in range(n_air):
         events.append((int(t_air[i]), struct.pack("<H", 1) + struct.pack("<Qff", int(t_air[i]), v[i], 0.9)))
         events.append((int(t_air[i]) + 1, struct.pack("<H", 2) + struct.pack("<Qff", int(t_air[i]) + 1, v2[i], 0.8)))
+    if gps_utc_us is not None:  # 5 Hz GPS; no UTC time (0) before the fix at the third sample
+        for k in range(5):
+            t = start_us + 100_000 + k * 200_000
+            utc = 0 if k < 2 else gps_utc_us + (t - start_us)
+            events.append((t, struct.pack("<H", 3) + struct.pack("<QQ", t, utc)))
     events.sort(key=lambda e: e[0])
     for k, (t, payload) in enumerate(events):
         out += _ulog_msg(b"D", payload)
@@ -120,7 +128,8 @@ def _fmt_record(type_id: int, length: int, name: str, fmt: str, cols: str) -> by
             + fmt.encode().ljust(16, b"\0") + cols.encode().ljust(64, b"\0"))
 
 
-def make_dataflash(path: Path, n: int = 300, junk: bool = True, variant: bool = False) -> tuple[Path, dict]:
+def make_dataflash(path: Path, n: int = 300, junk: bool = True, variant: bool = False,
+                   gps_week_ms: tuple[int, int] | None = None) -> tuple[Path, dict]:
     """A small DataFlash log: FMT records (FMT, UNIT, MULT, FMTU, IMU, ATT) and data.
 
     FMT records are 89 bytes: head ``A3 95 80``, type, length, name[4], format[16],
@@ -140,6 +149,7 @@ def make_dataflash(path: Path, n: int = 300, junk: bool = True, variant: bool = 
     out += _fmt_record(201, 3 + 8 + 2 + 2 + 4, "ATT", "Qccf", "TimeUS,Roll,Pitch,Yaw")
     out += _fmt_record(202, 3 + 8 + 16 + 4, "PARM", "QNf", "TimeUS,Name,Value")
     out += _fmt_record(203, 3 + 8 + 64, "MSG", "QZ", "TimeUS,Message")
+    out += _fmt_record(204, 3 + 8 + 1 + 4 + 2, "GPS", "QBIH", "TimeUS,Status,GMS,GWk")
 
     def rec(tid: int, payload: bytes) -> bytes:
         return b"\xa3\x95" + bytes([tid]) + payload
@@ -171,6 +181,12 @@ def make_dataflash(path: Path, n: int = 300, junk: bool = True, variant: bool = 
                 out += rec(200, struct.pack("<QB6f", int(t_us[i]) + inst, inst, *gyro[inst, i], *acc[inst, i]))
         if i % 2 == 0:
             out += rec(201, struct.pack("<Qhhf", int(t_us[i]) + 5, roll_cd[i], pitch_cd[i], yaw[i]))
+        if gps_week_ms is not None and i % 20 == 0:  # 5 Hz; 3-D fix (status 3) from the third sample
+            wk, ms0 = gps_week_ms
+            status = 3 if i >= 40 else 1
+            ms = ms0 + (int(t_us[i]) - int(t_us[0])) // 1000
+            out += rec(204, struct.pack("<QBIH", int(t_us[i]) + 7, status, ms if status == 3 else 0,
+                                        wk if status == 3 else 0))
         if junk and i == n // 2:
             out += b"\x00\x11\x22"  # junk bytes: pymavlink prints 'bad header' for these
     Path(path).write_bytes(bytes(out))

@@ -120,3 +120,20 @@ def test_dataflash_bad_input(tmp_path, bin_file, monkeypatch):
     monkeypatch.setitem(sys.modules, "pymavlink.DFReader", None)
     with pytest.raises(ReaderError, match=r"'dataflash' extra"):
         read(bin_file[0])
+
+
+def test_start_time_from_gps(tmp_path):
+    pytest.importorskip("pyulog")
+    pytest.importorskip("pymavlink")
+    utc_us = 1_700_000_000_000_000
+    path, tr = makers.make_ulog(tmp_path / "g.ulg", gps_utc_us=utc_us)
+    f = read(path)
+    # t = 0 is the earliest sample (attitude, 5 ms after the log start); UTC at log start = utc_us
+    t0_us = min(tr["t_att_us"][0], tr["t_air_us"][0])
+    assert f.meta["start_time_ns"] == (utc_us + t0_us - 1_000_000) * 1000
+    assert read(makers.make_ulog(tmp_path / "nogps.ulg")[0]).meta["start_time_ns"] is None
+    # DataFlash: GPS week 2288, 100 s into the week at the first IMU sample
+    path, tr = makers.make_dataflash(tmp_path / "g.bin", gps_week_ms=(2288, 100_000), junk=False)
+    f = read(path)
+    expect = (315_964_800 + 2288 * 604_800 + 100 - 18) * 10**9 - 7_000  # GPS stamps are 7 us after the IMU ones
+    assert f.meta["start_time_ns"] == expect
