@@ -106,7 +106,7 @@ def test_variable_layout_falls_back_to_decoder(tmp_path):
 
 
 def _json_file(path, index_types=None, use_chunking=True):
-    from mcap.writer import IndexType, Writer
+    from mcap.writer import Writer
 
     kw = {} if index_types is None else {"index_types": index_types}
     with open(path, "wb") as fh:
