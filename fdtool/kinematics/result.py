@@ -98,6 +98,12 @@ class CompatibilityResult:
             raise KeyError(f"no compatibility parameter {name!r}")
         return float(row["stderr"].iloc[0])
 
+    def plot(self, ax: Any = None) -> Any:
+        """Measured versus reconstructed outputs (see :func:`fdtool.plotting.compat.plot_compat`)."""
+        from ..plotting.compat import plot_compat
+
+        return plot_compat(self, ax=ax)
+
     def summary(self) -> str:
         """A human-readable table (angles in deg, rates in deg/s)."""
         lines = [f"data compatibility: {len(self.table)} parameters, {len(self.segments)} segment(s), "

@@ -196,3 +196,21 @@ def test_corrected_flight_records_lever_arm_corrections():
     assert abs(np.mean(err)) < 3 * res.stderr("alpha_bias") + 0.05 * DEG
     plain = reconstruct(fl, None).corrected.history[-1]
     assert not plain.params["accelerometer_to_cg"] and not plain.params["vanes_to_cg"]
+
+
+def test_output_dropouts_are_masked():
+    """Samples missing from an output (NaN, e.g. vane dropouts) are left out of the fit."""
+    fl, _ = make_flight(15, duration_s=15.0)
+    a = fl.values("alpha").copy()
+    rng = np.random.default_rng(0)
+    a[:5] = np.nan  # also at the start, where the initial state is taken
+    a[rng.choice(a.size, a.size // 10, replace=False)] = np.nan
+    res = reconstruct(fl.with_channels([fl["alpha"].replace(values=a)]), None)
+    assert res.residuals["alpha"]["n"] == int(np.isfinite(a).sum())
+    z = _z(res, ERRORS)
+    assert np.all(np.abs(z) < 3.0), dict(zip(res.table["parameter"], np.round(z, 2)))
+    import matplotlib.pyplot as plt
+
+    fig = res.plot()  # the one-line hand-off to fdtool.plotting.compat
+    assert len(fig.axes) == len(res.measured)
+    plt.close(fig)
