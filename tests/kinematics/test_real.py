@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
+from fdtool.errors import DataQualityWarning
 from fdtool.kinematics import reconstruct
 
 from ._real import DEG, load
@@ -62,7 +63,8 @@ def test_harv_pitch_rate_bias_is_found(flight_data_dir):
     path = flight_data_dir / "sidpac" / "compat_lon_example.mat"
     if not path.exists():
         pytest.skip(f"{path} not found")
-    res = reconstruct(load(path), None)
+    with pytest.warns(DataQualityWarning, match="'psi'.*repeats"):  # heading logged slower than 50 Hz
+        res = reconstruct(load(path), None)
     tb = res.table.set_index("parameter")
     q = tb.loc["q_bias"]
     assert q["significant"] and abs(q["value"]) < 0.3 * DEG and q["stderr"] < 0.02 * DEG
