@@ -60,16 +60,28 @@ def _identify(args: list[str]) -> int:
     return 0
 
 
-@pytest.fixture(scope="session")
-def identified(samples, tmp_path_factory) -> dict[str, tuple[Path, Path, dict, int]]:
+_IDENTIFIED: dict[str, tuple[Path, Path, dict, int]] = {}
+
+
+def identify_samples(root: Path) -> dict[str, tuple[Path, Path, dict, int]]:
     """Every sample flight through `fdtool identify` (the CLI; two flights at a time, each its own
-    command line as a user would run it): flight id -> (results dir, log, truth, exit status)."""
+    command line as a user would run it) into ``root``, once per test session (the pipeline and
+    the regression tests share the results): flight id -> (results dir, log, truth, exit status)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    out = tmp_path_factory.mktemp("identify")
-    argv = [["identify", str(log), "--aircraft", str(cfg), "--out", str(out), "-q"] for log, cfg, _ in samples]
+    if _IDENTIFIED:
+        return _IDENTIFIED
+    samples = sample_flights()
+    argv = [["identify", str(log), "--aircraft", str(cfg), "--out", str(root), "-q"] for log, cfg, _ in samples]
     with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as ex:
         codes = list(ex.map(_identify, argv))
-    return {log.name.split(".")[0]: (out / log.name.split(".")[0], log, truth, code)
-            for (log, cfg, truth), code in zip(samples, codes)}
+    _IDENTIFIED.update({log.name.split(".")[0]: (root / log.name.split(".")[0], log, truth, code)
+                        for (log, cfg, truth), code in zip(samples, codes)})
+    return _IDENTIFIED
+
+
+@pytest.fixture(scope="session")
+def identified(samples, tmp_path_factory) -> dict[str, tuple[Path, Path, dict, int]]:
+    """See :func:`identify_samples`."""
+    return identify_samples(tmp_path_factory.mktemp("identify"))
