@@ -41,9 +41,13 @@ _NAME_UNIT = {"%time": "ns", "timeus": "us", "time_us": "us", "time_usec": "us",
 def split_header(col: str) -> tuple[str, str]:
     """Split ``"alpha [deg]"`` / ``"alpha (deg)"`` into ``("alpha", "deg")``; no unit gives ``""``."""
     m = _HEADER_UNIT.match(col)
-    # "data[3]" is an array index, not a unit
-    if m and m.group("name") and not m.group("unit").strip().isdigit():
-        return m.group("name").strip(), m.group("unit").strip()
+    if m and m.group("name"):
+        unit = m.group("unit").strip()
+        # "data[3]" (no space before the bracket) is an array index; "mach [1]" is the
+        # dimensionless unit, as fdtool's own writer spells it
+        is_index = unit.isdigit() and not col[: m.start("unit") - 1].endswith((" ", "\t"))
+        if not is_index:
+            return m.group("name").strip(), unit
     return col.strip(), ""
 
 

@@ -116,3 +116,12 @@ def test_parquet_timestamp_column(tmp_path):
     f = read(p)
     np.testing.assert_allclose(f["x"].time, [0, 0.01, 0.02, 0.03], atol=1e-12)
     assert f.meta["start_time_ns"] == 1_700_000_000_000_000_000
+
+
+def test_dimensionless_unit_is_not_an_array_index():
+    from fdtool.io.csv import split_header
+
+    assert split_header("mach [1]") == ("mach", "1")
+    assert split_header("throttle (1)") == ("throttle", "1")
+    assert split_header("data[3]") == ("data[3]", "")
+    assert split_header("data[0] [deg]") == ("data[0]", "deg")
