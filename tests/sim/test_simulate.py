@@ -190,9 +190,7 @@ def test_sample_flights_exist_small_and_consistent_with_their_truth(repo_dir) ->
         total += (d / name).stat().st_size + truth_path.stat().st_size
         truth = json.loads(truth_path.read_text())
         f = fdtool.read(d / name)
-        # fdtool.io's CSV reader currently takes the dimensionless unit in "mach [1]" for an
-        # array index and keeps it in the name (reported to the I/O owner); accept both spellings
-        names = [n[:-4] if n.endswith(" [1]") else n for n in f.names]
+        names = f.names
         assert sorted(names) == sorted(truth["channels"]), name
         assert all(n in CANONICAL for n in names)
         assert truth["maneuvers"], name
