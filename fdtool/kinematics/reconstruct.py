@@ -66,7 +66,7 @@ _R_FLOOR = {"m/s": 0.01, "rad": 0.001 * _DEG, "m": 0.01}
 @dataclass(frozen=True)
 class _Param:
     name: str
-    kind: str          # "in_bias", "out_scale", "out_bias", "delay", "wind", "x0"
+    kind: str          # "in_bias" (any input parameter), "out_scale", "out_bias", "delay", "wind", "x0"
     channel: str       # input/output channel or state name
     nominal: float
     step: float        # finite-difference step, SI
@@ -77,7 +77,7 @@ class _Param:
 
 def known_parameters() -> tuple[str, ...]:
     """Names of the selectable instrument-error parameters (``CompatSettings.estimate``)."""
-    names = [f"{c}_bias" for c in INPUTS]
+    names = [f"{c}_bias" for c in INPUTS] + [f"{c}_scale" for c in INPUTS]
     for c in AIR + ATT:
         names += [f"{c}_scale", f"{c}_bias"]
     names += [f"{c}_delay" for c in AIR]
@@ -94,6 +94,9 @@ def _spec(name: str, V_ref: float) -> _Param:
         if chan in ("p", "q", "r"):
             return _Param(name, "in_bias", chan, 0.0, 1e-6, 5.0 * _DEG, "rad/s")
         return _Param(name, "in_bias", chan, 0.0, 1e-4, 2.0, "m/s^2")
+    if chan in INPUTS and what == "scale":
+        # gyro / accelerometer scale factors enter the integration like the biases
+        return _Param(name, "in_bias", chan, 1.0, 1e-6, 0.3, "1")
     if chan in AIR + ATT and what == "scale":
         return _Param(name, "out_scale", chan, 1.0, 1e-6, 0.3, "1")
     if chan in AIR + ATT and what == "bias":
@@ -184,18 +187,18 @@ class _Model:
     def _corrected_inputs(self, th: np.ndarray, i0: int, i1: int) -> tuple[np.ndarray, np.ndarray]:
         """Rates and CG specific force (3, n_s, B) for parameter columns ``th`` (P, B)."""
         B = th.shape[1]
-        bw = np.zeros((3, B))
-        ba = np.zeros((3, B))
-        for k, c in enumerate(("p", "q", "r")):
-            j = self.idx.get(f"{c}_bias")
-            if j is not None:
-                bw[k] = th[j]
-        for k, c in enumerate(("ax", "ay", "az")):
-            j = self.idx.get(f"{c}_bias")
-            if j is not None:
-                ba[k] = th[j]
-        w = self.pqr[:, i0:i1, None] - bw[:, None, :]
-        a = self.acc[:, i0:i1, None] - ba[:, None, :]
+
+        def col(name: str, default: float) -> np.ndarray:
+            j = self.idx.get(name)
+            return th[j] if j is not None else np.full(B, default)
+
+        # measured = scale * true + bias  →  true = (measured − bias) / scale
+        bw = np.stack([col(f"{c}_bias", 0.0) for c in ("p", "q", "r")])
+        kw = np.stack([col(f"{c}_scale", 1.0) for c in ("p", "q", "r")])
+        ba = np.stack([col(f"{c}_bias", 0.0) for c in ("ax", "ay", "az")])
+        ka = np.stack([col(f"{c}_scale", 1.0) for c in ("ax", "ay", "az")])
+        w = (self.pqr[:, i0:i1, None] - bw[:, None, :]) / kw[:, None, :]
+        a = (self.acc[:, i0:i1, None] - ba[:, None, :]) / ka[:, None, :]
         if np.any(self.r_acc):
             # the accelerometer reads the CG specific force plus the lever-arm terms
             a = eq.accel_to_cg(a, w, np.broadcast_to(self.pqr_dot[:, i0:i1, None], w.shape), self.r_acc)
@@ -826,7 +829,7 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
     Returns
     -------
     FlightData
-        Same channel names, errors removed: inputs ``x − bias``, outputs ``(x − bias) / scale``,
+        Same channel names, errors removed: ``(x − bias) / scale`` (scale 1 unless estimated),
         delayed air data advanced by their delay.  A ``compat`` processing step records the
         values applied and whether ``accelerometer_to_cg`` / ``vanes_to_cg`` were done.
     """
@@ -835,7 +838,7 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
     new: dict[str, np.ndarray] = {}
     for c in ("p", "q", "r", "ax", "ay", "az"):
         if c in flight:
-            new[c] = flight.values(c) - est.get(f"{c}_bias", 0.0)
+            new[c] = (flight.values(c) - est.get(f"{c}_bias", 0.0)) / est.get(f"{c}_scale", 1.0)
     for c in AIR + ATT:
         if c in flight:
             x = (flight.values(c) - est.get(f"{c}_bias", 0.0)) / est.get(f"{c}_scale", 1.0)

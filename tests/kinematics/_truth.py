@@ -126,7 +126,7 @@ def make_flight(seed: int, errors: dict | None = None, duration_s: float = 30.0,
         if name in ("V", "alpha", "beta", "phi", "theta", "psi"):
             x = errors.get(f"{name}_scale", 1.0) * x + errors.get(f"{name}_bias", 0.0)
         elif name in ("p", "q", "r", "ax", "ay", "az"):
-            x = x + errors.get(f"{name}_bias", 0.0)
+            x = errors.get(f"{name}_scale", 1.0) * x + errors.get(f"{name}_bias", 0.0)
         x = x + noise.get(name, 0.0) * rng.standard_normal(x.size)
         chans.append(Channel(name, tr["t"], x, UNITS[name]))
     return FlightData(chans, {"flight_id": f"kintruth{seed}"}), tr

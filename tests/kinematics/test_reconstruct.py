@@ -214,3 +214,19 @@ def test_output_dropouts_are_masked():
     fig = res.plot()  # the one-line hand-off to fdtool.plotting.compat
     assert len(fig.axes) == len(res.measured)
     plt.close(fig)
+
+
+def test_gyro_scale_factors_on_request():
+    """Rate-gyro scale factors (not in the default set) enter the integration like the biases."""
+    errors = dict(ERRORS, p_scale=0.95, q_scale=0.96, r_scale=1.03)
+    fl, _ = make_flight(16, errors=errors, duration_s=20.0)
+    names = ("p_bias", "q_bias", "r_bias", "ax_bias", "ay_bias", "az_bias", "V_bias", "alpha_scale",
+             "alpha_bias", "beta_bias", "p_scale", "q_scale", "r_scale")
+    res = reconstruct(fl, None, CompatSettings(estimate=names))
+    assert res.table["determined"].all()
+    z = _z(res, errors)
+    assert np.all(np.abs(z) < 3.0), dict(zip(res.table["parameter"], np.round(z, 2)))
+    tb = res.table.set_index("parameter")
+    assert tb.loc["p_scale", "significant"] and tb.loc["q_scale", "stderr"] < 0.01
+    np.testing.assert_allclose(res.corrected.values("q"), (fl.values("q") - tb.loc["q_bias", "value"])
+                               / tb.loc["q_scale", "value"])
