@@ -62,7 +62,10 @@ class CompatSettings:
         Run the stage.
     estimate : tuple of str
         Instrument errors to estimate (``ax_bias``, ``q_bias``, ``alpha_scale``, ``alpha_bias``,
-        ``V_bias``...); empty means the default set for the channels present.
+        ``V_bias``, ``q_scale``, ``alpha_delay``, ``wind_n``...; all names:
+        ``fdtool.kinematics.known_parameters()``); empty means the default set for the
+        channels present (IMU biases, V bias, α/β bias and, when excited, scale factors of
+        α, β, φ, θ).
     apply : bool
         Hand the corrected flight to later stages.
     max_iter : int
