@@ -429,6 +429,9 @@ def process_flight(
         results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
         if not results:
             raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
+        if any(r.method == "fd" for r in results) and settings.report.figures:
+            results, notes = timed("history", estimate_histories, flight, ac, results, settings)
+            collected.extend(f"history: {n}" for n in notes)
         out.results = tuple(results)
         for r in results:
             collected.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
@@ -472,6 +475,60 @@ def process_flight(
         out.out_dir, out.results = "", ()
     out.timings["total"] = time.perf_counter() - t_all
     return out
+
+
+#: samples between updates of the recursive estimate histories (0.25 s at 100 Hz)
+HISTORY_UPDATE_EVERY = 25
+
+
+def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
+                       settings: Settings) -> tuple[list[Any], list[str]]:
+    """Recursive frequency-domain estimate histories (seed 000 eqs. 13-14) for the ``fd`` results.
+
+    For each frequency-domain result the recursive Fourier transform is run over
+    the span from the first to the last maneuver the fit used (one continuous
+    record), with the same regressors and frequencies,
+    and the history (:class:`fdtool.estimation.recursive.EstimateHistory`) is put
+    in the result's ``extra["history"]``.  A history that cannot be computed is a
+    note, never a failed flight (the batch estimates stand on their own).
+
+    Returns
+    -------
+    (list of EstimationResult, list of str)
+        The results (copies with histories) and the notes.
+    """
+    import numpy as np
+
+    from .estimation import api as est_api
+    from .estimation.coefficients import segment_coefficients
+    from .estimation.models import regressor_signal, resolve_models
+    from .estimation.recursive import recursive_fd
+
+    es = settings.estimation
+    out, notes = [], []
+    for r in results:
+        if r.method != "fd" or not r.segments or not r.regressors:
+            out.append(r)
+            continue
+        try:
+            spec = resolve_models((r.model,), aircraft.extra)[0]
+            # one continuous record from the first to the last maneuver of the fit (seed 000 runs the
+            # recursion over the whole record): each maneuver adds its information as it comes
+            seg = (min(float(s[0]) for s in r.segments), max(float(s[1]) for s in r.segments))
+            data = segment_coefficients(flight, aircraft, [seg], es.smoothing)[0]
+            X = np.column_stack([regressor_signal(spec, g, data) for g in r.regressors])
+            y, ydot = est_api._fd_output(spec, data)
+            freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)
+            freqs = freqs[(freqs > 0) & (freqs < 0.5 / data.dt)]
+            hist = recursive_fd(X, y, data.dt, freqs, list(r.table.names), update_every=HISTORY_UPDATE_EVERY,
+                                y_dot_of=ydot, model=r.model, units=list(r.table.units), confidence=es.confidence,
+                                cov_type=es.cov_type, t0=float(data.time[0]))
+            out.append(dataclasses.replace(r, extra={**dict(r.extra), "history": hist,
+                                                     "history_segment": (float(seg[0]), float(seg[1]))}))
+        except Exception as e:  # a missing piece of the estimation package or a too-short maneuver
+            notes.append(f"{r.model} (fd): estimate history not computed ({type(e).__name__}: {_one_line(e)})")
+            out.append(r)
+    return out, notes
 
 
 def _one_line(e: Any) -> str:

@@ -90,21 +90,28 @@ def _draw(preferred: Callable[..., Any] | None, fallback: Callable[..., Any], *a
     return fallback(*args, **kw)
 
 
-def history_of(result: Any) -> Mapping[str, Any] | None:
-    """The recursive estimate history a result carries (``extra["history"]``), if any."""
+def history_of(result: Any) -> Any:
+    """The recursive estimate history a result carries (``extra["history"]``), or None.
+
+    Either an :class:`fdtool.estimation.recursive.EstimateHistory` or a mapping with
+    ``time``, ``values``, ``stderr``, ``names``.
+    """
     extra = getattr(result, "extra", None) or {}
-    for key in ("history", "recursive", "estimate_history"):
-        h = extra.get(key)
-        if h is None:
-            continue
-        if hasattr(h, "to_dict") and not isinstance(h, Mapping):
-            h = h.to_dict()
-        if isinstance(h, Mapping) and "time" in h and "values" in h:
-            return h
-        if hasattr(h, "time") and hasattr(h, "values"):
-            return {"time": h.time, "values": h.values, "stderr": getattr(h, "stderr"),
-                    "names": getattr(h, "names", result.table.names)}
+    h = extra.get("history")
+    if h is None:
+        return None
+    if isinstance(h, Mapping) and "time" in h and "values" in h:
+        return h
+    if hasattr(h, "times") and hasattr(h, "values") and hasattr(h, "stderr"):
+        return h
     return None
+
+
+def _history_mapping(h: Any) -> Mapping[str, Any]:
+    """A history as the mapping :func:`fdtool.plotting.report.plot_estimate_history` takes."""
+    if isinstance(h, Mapping):
+        return h
+    return {"time": h.times, "values": h.values, "stderr": h.stderr, "names": list(h.names)}
 
 
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100) -> list[ReportFigure]:
@@ -176,11 +183,15 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
         h = history_of(r)
         if h is None:
             continue
-        tr = {n: truth_d[n] for n in h.get("names", ()) if n in truth_d} or None
+        names = list(_history_mapping(h).get("names", ()))
+        tr = {n: truth_d[n] for n in names if n in truth_d} or None
+        seg = (getattr(r, "extra", None) or {}).get("history_segment")
+        where = f" from {seg[0]:.1f} s to {seg[1]:.1f} s (the maneuvers of the fit and what lies between)" if seg else ""
         add(f"history_{r.model}_{r.method}.png", f"{r.model}: recursive frequency-domain estimate histories ± σ",
-            "Estimates of the recursive Fourier transform as the flight goes on, with ±σ bands "
+            f"Estimates of the recursive Fourier transform as data accumulate{where}, with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", lambda h=h, tr=tr: _draw(hist_theirs, plot_estimate_history, h, tr))
+            "history", lambda h=h, tr=tr: _draw(hist_theirs, lambda hh, t: plot_estimate_history(_history_mapping(hh), t),
+                                                h, tr))
     return figs
 
 
