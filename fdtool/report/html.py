@@ -27,6 +27,7 @@ def _env():  # -> jinja2.Environment
         lstrip_blocks=True,
     )
     env.filters["num"] = fmt_num
+    env.filters["yesno"] = fmt_yesno
     return env
 
 
@@ -39,6 +40,13 @@ def fmt_num(v: Any, digits: int = 4) -> str:
     if not math.isfinite(f):
         return "—"
     return f"{f:.{digits}g}"
+
+
+def fmt_yesno(v: Any) -> str:
+    """``yes`` / ``no`` for a flag (numpy booleans included), '—' when unknown."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—"
+    return "yes" if bool(v) else "no"
 
 
 def _start_time(ns: Any) -> str:
@@ -77,7 +85,7 @@ def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = 
 def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: Sequence[Any],
                           truth: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Everything ``report.html`` shows, as plain values."""
-    from .tables import maneuvers_frame
+    from .tables import jsonable, maneuvers_frame
 
     truth_d = dict((truth or {}).get("derivatives", {}) or {})
     results = list(outcome.results)
@@ -97,7 +105,7 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
     if outcome.compat is not None:
         tab = getattr(outcome.compat, "table", None)
         if tab is not None and hasattr(tab, "to_dict"):
-            compat_rows = tab.to_dict(orient="records")
+            compat_rows = jsonable(tab.to_dict(orient="records"))  # plain bools, NaN -> None
         for s in getattr(outcome.compat, "skipped", ()) or ():
             compat_skipped.append(": ".join(str(x) for x in s) if isinstance(s, (tuple, list)) else str(s))
         res = getattr(outcome.compat, "residuals", None)
