@@ -146,8 +146,9 @@ class ManeuverSettings:
         Time added before and after the control activity of a segment, s.
         Default 0.0 (the segment is the input).
     trim_s : float
-        Span of the running median taken as the trim of each channel, s; much
-        longer than a maneuver so that maneuvers do not move it.  Default 20.0.
+        Span of the running median taken as the trim of each channel, s; more
+        than twice the longest maneuver so that maneuvers do not move it (a
+        long elevator pulse lasts 15 s).  Default 60.0.
     min_input_deg : float
         Smallest peak control excursion from trim that counts as an input, deg.
         Default 0.25.
@@ -171,9 +172,9 @@ class ManeuverSettings:
     corr_rate_max: float = 1.0
     cond_good: float = 100.0
     cond_usable: float = 1000.0
-    activity_level: float = 0.05
+    activity_level: float = 0.15
     pad_s: float = 0.0
-    trim_s: float = 20.0
+    trim_s: float = 60.0
     min_input_deg: float = 0.25
     incidental_ratio: float = 0.25
 

@@ -72,8 +72,12 @@ class AxisSpec:
     extra: tuple[str, ...]
 
 
-LONGITUDINAL = AxisSpec("longitudinal", ("alpha", "q", "az"), ("de",), ("alpha", "q", "de"), ("theta",))
-LATERAL = AxisSpec("lateral", ("beta", "p", "r", "ay"), ("da", "dr"), ("beta", "p", "r", "da", "dr"), ("phi",))
+# split surfaces count as inputs of their axis (a failed aircraft is flown on the healthy side)
+LONGITUDINAL = AxisSpec("longitudinal", ("alpha", "q", "az"), ("de", "de_left", "de_right"), ("alpha", "q", "de"),
+                        ("theta",))
+LATERAL = AxisSpec("lateral", ("beta", "p", "r", "ay"), ("da", "dr", "da_left", "da_right"),
+                   ("beta", "p", "r", "da", "dr"), ("phi",))
+CONTROLS = LONGITUDINAL.inputs + LATERAL.inputs
 AXIS_SPECS = (LONGITUDINAL, LATERAL)
 
 #: default models: coefficient -> regressors (besides the bias ``_0``)
@@ -310,12 +314,13 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
 
 
-def _trim(x: np.ndarray, i0: int, i1: int, n_pre: int) -> float:
-    """Trim value: median of the samples just before the segment, else of the segment."""
-    a = max(0, i0 - n_pre)
-    if i0 - a >= max(3, n_pre // 2):
-        return float(np.median(x[a:i0]))
-    return float(np.median(x[i0:i1]))
+def _trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float) -> float:
+    """Trim value over a segment: the median of the running trim (:func:`running_trim`) there.
+
+    Not the samples just before the segment: those may be the end of a
+    previous maneuver (a multisine flown twice).
+    """
+    return float(np.median(running_trim(x, fs, i0, i1, trim_s)))
 
 
 def _airdata(view: FlightView, aircraft: Any, i0: int, i1: int) -> tuple[float, float, dict[str, str]]:
@@ -440,22 +445,39 @@ def predicted_stderr(view: FlightView, aircraft: Any, axis: str, i0: int, i1: in
     return out, info
 
 
-def _segment_features(view: FlightView, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings) -> dict[str, Any]:
-    """SNR, correlations, condition number and band content over the samples of one segment."""
-    n_pre = max(3, int(round(1.0 * view.fs)))
+def _outside_trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float) -> float:
+    """A control's trim around a segment: the median of the half seconds just before and after it.
+
+    A control is at trim on both sides of its input (a stuck surface or a
+    retrim elsewhere in the flight does not matter); the running trim is the
+    fallback at the ends of the flight.
+    """
+    h = max(2, int(round(0.5 * fs)))
+    if i0 - h < 0 or i1 + h > x.size:
+        return _trim(x, fs, i0, i1, trim_s)
+    return float(np.median(np.concatenate([x[i0 - h:i0], x[i1:i1 + h]])))
+
+
+def _segment_features(view: FlightView, spec: AxisSpec, i0: int, i1: int, s: ManeuverSettings,
+                      controls: Sequence[str] | None = None) -> dict[str, Any]:
+    """SNR, correlations, condition number and band content over the samples of one segment.
+
+    Controls not in ``controls`` (when given) are left out of the correlation
+    matrix: a model fitted to this segment would not hold them.
+    """
     chans = [c for c in dict.fromkeys([*spec.responses, *spec.inputs, *spec.regressors, *spec.extra]) if view.has(c)]
     snr: dict[str, float] = {}
     trims: dict[str, float] = {}
     for c in chans:
         x = view.x(c)
-        tr = _trim(x, i0, i1, n_pre)
+        tr = _outside_trim(x, view.fs, i0, i1, s.trim_s) if c in CONTROLS else _trim(x, view.fs, i0, i1, s.trim_s)
         trims[c] = tr
         ms = float(np.mean((x[i0:i1] - tr) ** 2))
         snr[c] = math.sqrt(max(ms / view.noise(c) ** 2 - 1.0, 0.0))
     responses = [c for c in spec.responses if c in snr]
     inputs = [c for c in spec.inputs if c in snr]
     regs = [c for c in spec.regressors if c in snr]
-    excited = {c: snr[c] >= s.snr_usable for c in regs}
+    excited = {c: snr[c] >= s.snr_usable and (controls is None or c not in CONTROLS or c in controls) for c in regs}
     used = [c for c in regs if excited[c]]
     if len(used) >= 2:
         X = np.column_stack([view.x(c)[i0:i1] for c in used])
@@ -497,7 +519,7 @@ def rate_segment(view: FlightView, aircraft: Any, spec: AxisSpec, i0: int, i1: i
     ``controls`` are the deliberately moved controls (:func:`deliberate_inputs`);
     by default those of the axis whose SNR reaches ``snr_usable``.
     """
-    f = _segment_features(view, spec, i0, i1, s)
+    f = _segment_features(view, spec, i0, i1, s, controls)
     snr = f["snr"]
     resp_snr = max((snr[c] for c in f["responses"]), default=0.0)
     moved = tuple(c for c in f["inputs"] if snr[c] >= s.snr_usable and (controls is None or c in controls))
@@ -580,17 +602,138 @@ def passing_windows(feats: "WindowFeatures", s: ManeuverSettings) -> np.ndarray:
             & (feats.band_fraction >= s.power_threshold) & (feats.corr_rate <= s.corr_rate_max))
 
 
-def _excursions(view: FlightView, names: Sequence[str], i0: int, i1: int) -> dict[str, np.ndarray]:
-    """|control − trim| over ``i0:i1``, trim = median of the span's first and last half second."""
-    edge = max(2, int(round(0.5 * view.fs)))
+def running_trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float, block_s: float = 0.1) -> np.ndarray:
+    """Trim of a signal at every sample of ``i0:i1``: running median over ``trim_s`` of short block means.
+
+    A median much longer than a maneuver ignores the maneuver but follows a
+    step (a new trim, a stuck surface) exactly, to within one block.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Whole signal.
+    fs : float
+        Sample rate, Hz.
+    i0, i1 : int
+        Sample range wanted.
+    trim_s : float
+        Median span, s.
+    block_s : float
+        Block length of the means, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (i1 - i0,)
+    """
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    bn = max(1, int(round(block_s * fs)))
+    k = max(3, int(round(trim_s / (bn / fs))))
+    a = max(0, i0 - (k // 2 + 1) * bn)
+    b = min(x.size, i1 + (k // 2 + 1) * bn)
+    nb = (b - a) // bn
+    if nb < 1:
+        return np.full(i1 - i0, float(np.median(x[i0:i1])))
+    means = x[a:a + nb * bn].reshape(nb, bn).mean(axis=1)
+    k = min(k, nb)
+    first = np.clip(np.arange(nb) - k // 2, 0, nb - k)
+    med = np.median(sliding_window_view(means, k)[first], axis=1)
+    return med[np.clip((np.arange(i0, i1) - a) // bn, 0, nb - 1)]
+
+
+def _excursions(view: FlightView, names: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> dict[str, np.ndarray]:
+    """|control − trim| over ``i0:i1``, the smaller of two trims' excursions.
+
+    The running median (:func:`running_trim`, ``trim_s``) keeps a long pulse
+    from passing for a trim change.  The other trim comes from the span's
+    edges (in trim: a window passes as soon as any of the input is in it):
+    the first half second's median before, the last half second's after, with
+    the change at the least-absolute-deviation change point; it follows a
+    retrim or a surface stuck in mid-flight, which the running median of a
+    short flight cannot.  A sample is away from trim only when it is away from both.
+    """
     out = {}
+    edge = max(2, int(round(0.5 * view.fs)))
     for c in names:
-        x = view.x(c)[i0:i1]
-        if x.size < 2 * edge:
+        x = view.x(c)
+        if i1 - i0 < 2 * edge:
             continue
-        tr = float(np.median(np.concatenate([x[:edge], x[-edge:]])))
-        out[c] = np.abs(x - tr)
+        seg = x[i0:i1]
+        e_run = np.abs(seg - running_trim(x, view.fs, i0, i1, s.trim_s))
+        out[c] = np.minimum(e_run, np.abs(seg - edge_trim(seg, edge)))
     return out
+
+
+def edge_trim(seg: np.ndarray, edge: int) -> np.ndarray:
+    """Trim over a span from its edges: one level before a change point, another after.
+
+    Parameters
+    ----------
+    seg : numpy.ndarray
+        Control samples over the span.
+    edge : int
+        Samples at each end taken as in trim.
+
+    Returns
+    -------
+    numpy.ndarray
+        Trim at every sample: the median of the first ``edge`` samples up to
+        the change point τ, of the last ``edge`` after it; τ minimises
+        Σ|x − before| (t < τ) + Σ|x − after| (t ≥ τ) (a single change point in
+        one pass of cumulative sums).
+    """
+    before = float(np.median(seg[:edge]))
+    after = float(np.median(seg[-edge:]))
+    if before == after:
+        return np.full(seg.size, before)
+    cb = np.concatenate([[0.0], np.cumsum(np.abs(seg - before))])
+    ca = np.concatenate([[0.0], np.cumsum(np.abs(seg - after))])
+    cost = cb + (ca[-1] - ca)                 # change point at τ = 0..n
+    tau = int(np.argmin(cost))
+    return np.where(np.arange(seg.size) < tau, before, after)
+
+
+def repeat_period(U: np.ndarray, fs: float, min_period_s: float, min_corr: float = 0.9) -> int | None:
+    """Period (samples) of an input made of two or more identical repeats, else None.
+
+    The normalised autocorrelation of the mean-removed, unit-variance signals
+    (columns of ``U``, summed: the period at which *all* of them repeat, which
+    for orthogonal multisines is the record length T, not the shorter period
+    of one axis's harmonics) is searched over lags from ``min_period_s`` to
+    half the length; a peak of at least ``min_corr`` at a lag that divides the
+    length into a whole number of periods (within 5 %) marks a repeated input,
+    such as a multisine flown for several periods.
+    """
+    U = np.asarray(U, dtype=np.float64)
+    if U.ndim == 1:
+        U = U[:, None]
+    n = U.shape[0]
+    lo = int(round(min_period_s * fs))
+    if n < 2 * max(lo, 4):
+        return None
+    D = U - U.mean(axis=0)
+    sd = D.std(axis=0)
+    D = D[:, sd > 0] / sd[sd > 0]
+    if D.shape[1] == 0:
+        return None
+    F = np.fft.rfft(D, 2 * n, axis=0)
+    ac = np.fft.irfft(np.abs(F) ** 2, 2 * n, axis=0)[:n].sum(axis=1)
+    e = np.concatenate([[0.0], np.cumsum((D * D).sum(axis=1))])
+    lags = np.arange(lo, n // 2 + 1)
+    e1 = e[n - lags]                   # energy of the first n − L samples
+    e2 = e[n] - e[lags]                # energy of the last n − L samples
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.where((e1 > 0) & (e2 > 0), ac[lags] / np.sqrt(e1 * e2), 0.0)
+    if r.size == 0:
+        return None
+    # the longest lag that is (nearly) as good as the best: a period, not a sub-period of one axis
+    good = np.flatnonzero(r >= max(min_corr, float(r.max()) - 0.02))
+    for j in good[::-1]:
+        L = int(lags[j])
+        k = n / L
+        if round(k) >= 2 and abs(k - round(k)) <= 0.05 * round(k):
+            return L
+    return None
 
 
 def deliberate_inputs(view: FlightView, inputs: Sequence[str], i0: int, i1: int,
@@ -609,8 +752,8 @@ def deliberate_inputs(view: FlightView, inputs: Sequence[str], i0: int, i1: int,
     peaks : dict of str to float
         Peak excursion of every control logged, rad.
     """
-    every = [c for c in ("de", "da", "dr") if view.has(c)]
-    exc = _excursions(view, every, i0, i1)
+    every = [c for c in CONTROLS if view.has(c)]
+    exc = _excursions(view, every, i0, i1, s)
     peaks = {c: float(d.max()) for c, d in exc.items()}
     ref = max(peaks.values(), default=0.0)
     floor = max(math.radians(s.min_input_deg), s.incidental_ratio * ref)
@@ -621,14 +764,13 @@ def deliberate_inputs(view: FlightView, inputs: Sequence[str], i0: int, i1: int,
 def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> list[tuple[int, int]]:
     """Index ranges inside ``i0:i1`` where a control departs from its trim.
 
-    A sample is active when a control differs from its trim (median of the
-    run's first and last half second, which lie outside the maneuver because a
-    window passes as soon as any part of the input is inside it) by more than
+    A sample is active when a control differs from its trim (a running median
+    over ``trim_s``, :func:`running_trim`) by more than
     ``max(snr_usable σ, activity_level × peak)``.  Active samples closer than
     ``merge_gap_s`` are one cluster.
     """
     act = np.zeros(i1 - i0, dtype=bool)
-    for c, d in _excursions(view, inputs, i0, i1).items():
+    for c, d in _excursions(view, inputs, i0, i1, s).items():
         thr = max(s.snr_usable * view.noise(c), s.activity_level * float(d.max()))
         if d.max() <= s.snr_usable * view.noise(c):
             continue
@@ -642,12 +784,33 @@ def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int
             out.append([a, b])
     # a cluster much smaller than the span's main input is a correction before
     # or after it (same rule as between controls: deliberate_inputs)
-    exc = _excursions(view, inputs, i0, i1)
+    exc = _excursions(view, inputs, i0, i1, s)
     if out and exc:
         peak = [max(float(d[a:b].max()) for d in exc.values()) for a, b in out]
         floor = max(math.radians(s.min_input_deg), s.incidental_ratio * max(peak))
         out = [ab for ab, pk in zip(out, peak) if pk >= floor]
     return [(i0 + a, i0 + b) for a, b in out]
+
+
+def _split_repeats(view: FlightView, inputs: Sequence[str], a: int, b: int, s: ManeuverSettings) -> list[tuple[int, int]]:
+    """One range per period when the input is a multisine (or sweep) flown several times over."""
+    exc = _excursions(view, inputs, a, b, s)
+    if not exc:
+        return [(a, b)]
+    main = max(exc, key=lambda c: float(exc[c].max()))
+    u = view.x(main)[a:b]
+    # every control moved on purpose here, of either axis: orthogonal multisines repeat together
+    movers = deliberate_inputs(view, CONTROLS, a, b, s)[0] or [main]
+    L = repeat_period(np.column_stack([view.x(c)[a:b] for c in movers]), view.fs, s.window_s)
+    if L is None:
+        return [(a, b)]
+    # only a period that is a whole input by itself is a maneuver (not one cycle of a sinusoid)
+    kind, _ = classify_input(u[:L], view.fs, float(np.median(u)))
+    if kind not in ("multisine", "sweep"):
+        return [(a, b)]
+    k = int(round((b - a) / L))
+    edges = [a + round(j * (b - a) / k) for j in range(k + 1)]
+    return list(zip(edges[:-1], edges[1:]))
 
 
 def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: ManeuverSettings | None = None) -> list[Segment]:
@@ -704,11 +867,23 @@ def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: Maneuve
             kept, _ = deliberate_inputs(view, inputs, lo, hi, s)
             if not kept:
                 continue
+            margin = max(2, int(round(1.0 * view.fs)))
+            pieces = []
             for a, b in _activity_clusters(view, kept, lo, hi, s):
+                # which controls were flown is decided per maneuver, not per span: a
+                # span may hold an aileron input and, later, a rudder one
+                here, _ = deliberate_inputs(view, kept, max(lo, a - margin), min(hi, b + margin), s)
+                if not here:
+                    continue
+                sub = [(a, b)] if here == kept else \
+                    _activity_clusters(view, here, max(lo, a - margin), min(hi, b + margin), s)
+                for a1, b1 in sub:
+                    pieces.extend((x, y, tuple(here)) for x, y in _split_repeats(view, here, a1, b1, s))
+            for a, b, here in pieces:
                 a2, b2 = max(0, a - pre), min(view.t.size, b + pre)
                 if (b2 - a2) / view.fs < s.min_duration_s - 0.5 / view.fs:  # half a sample of slack
                     continue
-                seg = rate_segment(view, aircraft, spec, a2, b2, s, controls=kept)
+                seg = rate_segment(view, aircraft, spec, a2, b2, s, controls=here)
                 if seg.controls:  # no control reached the SNR threshold over the segment itself
                     segs.append(seg)
     segs.sort(key=lambda g: (g.t_start, g.axis != "longitudinal"))
@@ -770,7 +945,7 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
         # the axis whose control made the largest excursion (rad): the SNR would
         # favour whichever control happens to have the least noise
         best, kept = LONGITUDINAL, None
-        _, peaks = deliberate_inputs(view, ("de", "da", "dr"), i0, i1, s)
+        _, peaks = deliberate_inputs(view, CONTROLS, i0, i1, s)
         if peaks:
             top = max(peaks, key=lambda c: peaks[c])
             best = next(sp for sp in AXIS_SPECS if top in sp.inputs)

@@ -46,11 +46,15 @@ def test_attas_rudder_doublet(flight_data_dir):
 
 def test_attas_aileron_then_rudder_across_time_jump(flight_data_dir):
     segs = detect_maneuvers(attas(_data(flight_data_dir, "fAttasAilRud1.mat")), ATTAS)
-    assert [s.axis for s in segs] == ["lateral", "lateral"]
-    assert segs[0].controls == ("da",) and segs[1].controls == ("dr",) and segs[1].kind == "doublet"
+    rud = detect_maneuvers(attas(_data(flight_data_dir, "fAttasRud1.mat")), ATTAS)[0]
+    assert all(s.axis == "lateral" for s in segs)
+    assert segs[0].controls == ("da",) and all(s.controls == ("dr",) for s in segs[1:])
     # the rudder record starts 60.08 s after the aileron record (30 s of data plus the 30 s time jump);
-    # inside their records both maneuvers sit where they do in fAttasAil1 / fAttasRud1
-    assert segs[1].t_start - segs[0].t_start == pytest.approx(60.36, abs=1.0)
+    # the rudder doublet sits where it does in fAttasRud1 (the pilot's rudder return after it may
+    # come out as a pulse of its own here)
+    doublet = segs[1]
+    assert doublet.kind == "doublet"
+    assert doublet.t_start - 60.08 == pytest.approx(rud.t_start, abs=0.5)
 
 
 def test_hfb320_3211_then_pulse(flight_data_dir):
