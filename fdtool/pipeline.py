@@ -361,7 +361,7 @@ def process_flight(
                 return fn(*a, **kw)
             finally:
                 out.timings[name] = out.timings.get(name, 0.0) + time.perf_counter() - t0
-                collected.extend(f"{name}: {w.message}" for w in caught)
+                collected.extend(_prefixed(name, w.message) for w in caught)
 
     def need(name: str, module: str, attr: str) -> Callable[..., Any]:
         nonlocal stage
@@ -415,7 +415,7 @@ def process_flight(
         if settings.compat.enabled:
             reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
             compat = timed("compat", reconstruct, flight, ac, settings.compat, segments=merge_ranges(usable))
-            collected.extend(f"compat: {w}" for w in getattr(compat, "warnings", ()))
+            collected.extend(_prefixed("compat", w) for w in getattr(compat, "warnings", ()))
             implausible = implausible_corrections(compat)
             if implausible:
                 collected.append(
@@ -529,6 +529,12 @@ def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[
             notes.append(f"{r.model} (fd): estimate history not computed ({type(e).__name__}: {_one_line(e)})")
             out.append(r)
     return out, notes
+
+
+def _prefixed(stage: str, message: Any) -> str:
+    """``"<stage>: <message>"``, without doubling a prefix the message already has."""
+    m = " ".join(str(message).split())
+    return m if m.startswith(f"{stage}:") else f"{stage}: {m}"
 
 
 def _one_line(e: Any) -> str:
