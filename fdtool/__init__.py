@@ -4,6 +4,9 @@ From a flight log to stability and control derivatives with honest confidence
 intervals: read, map, check data compatibility, find maneuvers, estimate, report.
 """
 
+from os import PathLike
+from typing import TYPE_CHECKING, Any
+
 from .aircraft import AircraftConfig, Sensor, load_aircraft
 from .channels import CANONICAL, ChannelMap, ChannelSpec, apply_mapping
 from .errors import (
@@ -21,6 +24,9 @@ from .flight import Channel, FlightData, ProcessingStep
 from .settings import Settings
 from .version import __version__
 
+if TYPE_CHECKING:  # the pipeline imports every stage: only on demand
+    from .pipeline import FlightOutcome
+
 
 def read(path, format=None, **options):  # noqa: A002 - 'format' is the public keyword
     """Read a flight log into a :class:`FlightData` (see :func:`fdtool.io.read`)."""
@@ -29,9 +35,9 @@ def read(path, format=None, **options):  # noqa: A002 - 'format' is the public k
     return _read(path, format=format, **options)
 
 
-def identify(path: "str | os.PathLike[str]", aircraft: "AircraftConfig | str | os.PathLike[str]",
-             settings: "Settings | str | os.PathLike[str] | None" = None,
-             out_dir: "str | os.PathLike[str] | None" = None, **kw: "object") -> "pipeline.FlightOutcome":
+def identify(path: "str | PathLike[str]", aircraft: "AircraftConfig | str | PathLike[str]",
+             settings: "Settings | str | PathLike[str] | None" = None,
+             out_dir: "str | PathLike[str] | None" = None, **kw: Any) -> "FlightOutcome":
     """Identify one flight: the ``fdtool identify`` pipeline from Python (see :func:`fdtool.pipeline.identify`).
 
     Returns the :class:`~fdtool.pipeline.FlightOutcome` with the estimates (``results``),
