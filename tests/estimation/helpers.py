@@ -220,12 +220,13 @@ def _flight(t: np.ndarray, cols: dict[str, tuple[np.ndarray, str]], fid: str) ->
     return FlightData([Channel(k, t, np.asarray(v, dtype=float), u) for k, (v, u) in cols.items()], {"flight_id": fid})
 
 
-def load_twin_otter(path: Path) -> tuple[FlightData, AircraftConfig, np.ndarray]:
+def load_twin_otter(path: Path, raw_accel: bool = False) -> tuple[FlightData, AircraftConfig, np.ndarray]:
     """SIDPAC Twin Otter file (``fdata`` layout of flight-data/README.md) in canonical SI.
 
     Returns the flight, an aircraft config from the file's mass properties and
     geometry, and SIDPAC's own pre-computed coefficients (columns 61-70:
-    CX CY CZ Cl Cm Cn CD CYw CL CT) for cross-checking.
+    CX CY CZ Cl Cm Cn CD CYw CL CT) for cross-checking.  ``raw_accel`` takes the
+    accelerometers from columns 53-55 ("meas ax/ay/az") instead of 11-13.
     """
     from scipy.io import loadmat
 
@@ -237,7 +238,8 @@ def load_twin_otter(path: Path) -> tuple[FlightData, AircraftConfig, np.ndarray]
         "V": (col(2) * FT, "m/s"), "beta": (col(3) * DEG, "rad"), "alpha": (col(4) * DEG, "rad"),
         "p": (col(5) * DEG, "rad/s"), "q": (col(6) * DEG, "rad/s"), "r": (col(7) * DEG, "rad/s"),
         "phi": (col(8) * DEG, "rad"), "theta": (col(9) * DEG, "rad"), "psi": (col(10) * DEG, "rad"),
-        "ax": (col(11) * G, "m/s^2"), "ay": (col(12) * G, "m/s^2"), "az": (col(13) * G, "m/s^2"),
+        "ax": (col(53 if raw_accel else 11) * G, "m/s^2"), "ay": (col(54 if raw_accel else 12) * G, "m/s^2"),
+        "az": (col(55 if raw_accel else 13) * G, "m/s^2"),
         "de": (col(14) * DEG, "rad"), "da": (col(15) * DEG, "rad"), "dr": (col(16) * DEG, "rad"),
         "qbar": (col(27) * 4.4482216 / FT**2, "Pa"), "mach": (col(28), "1"),
         "rho": (col(29) * SLUG / FT**3, "kg/m^3"), "h": (col(30) * FT, "m"),

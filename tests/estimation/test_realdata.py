@@ -35,13 +35,18 @@ def _file(root, rel):
 def test_twin_otter_coefficients_match_sidpac(flight_data_dir) -> None:
     fl, ac, sid = load_twin_otter(_file(flight_data_dir, "sidpac/totter_lon_020213f1_018.mat"))
     cd = compute_coefficients(fl, ac)
-    # SIDPAC columns 61-66: CX CY CZ Cl Cm Cn.  The moments and CY agree to rounding;
-    # CX and CZ differ by a constant (SIDPAC's thrust treatment), which only moves the bias.
+    # SIDPAC columns 61-66: CX CY CZ Cl Cm Cn.  The moments and CY agree to rounding.
     for i, name in ((1, "CY"), (3, "Cl"), (4, "Cm"), (5, "Cn")):
         np.testing.assert_allclose(cd[name], sid[:, i], atol=1e-6 * max(1.0, np.abs(sid[:, i]).max()))
+    # CX, CZ: the same time history (columns 11-13) up to a constant, and that constant is the
+    # mean difference to the raw accelerometers (columns 53-55): SIDPAC's CX, CZ carry the
+    # accelerometer biases that columns 11-13 have removed.  Thrust is removed as here.
+    fl_raw, _, _ = load_twin_otter(_file(flight_data_dir, "sidpac/totter_lon_020213f1_018.mat"), raw_accel=True)
+    cd_raw = compute_coefficients(fl_raw, ac)
     for i, name in ((0, "CX"), (2, "CZ")):
         d = cd[name] - sid[:, i]
-        assert abs(d.mean()) < 5e-3 and d.std() < 1e-4
+        assert d.std() < 1e-4 and abs(d.mean()) > 1e-3
+        assert abs((cd_raw[name] - sid[:, i]).mean()) < 1e-4, name
 
 
 def test_twin_otter_longitudinal(flight_data_dir) -> None:
