@@ -383,7 +383,13 @@ def write_simulation(result: SimResult, path: str | Path, format: str | None = N
         for q in (p, truth_path):
             if q.exists():
                 raise ConfigError(f"{q} exists; use --overwrite to replace it")
-    log = write(result.flight, p, format=format, overwrite=overwrite)
+    from .logger import to_autopilot_layout
+
+    fmt = format or p.suffix.lower().lstrip(".")
+    # MCAP logs carry autopilot topics and units (read back through the aircraft config's
+    # channel map); CSV and Parquet keep canonical column names, as a hand-made export would.
+    flight = to_autopilot_layout(result.flight) if fmt == "mcap" else result.flight
+    log = write(flight, p, format=format, overwrite=overwrite)
     text = json.dumps(result.truth, indent=2, sort_keys=False, allow_nan=False) + "\n"
     atomic_write_text(truth_path, text)
     return Path(log), truth_path

@@ -37,7 +37,11 @@ RECOMPUTED = {
 def test_reference_configs_load_and_name_their_source(name: str, configs_dir) -> None:
     ac = AircraftConfig.from_toml(configs_dir / f"{name}.toml")
     assert ac.source, "every reference aircraft names its source"
-    assert not ac.channels.specs, "sample flights are canonical: no [channels] map"
+    # the map reads the simulator's autopilot-style MCAP logs; every entry is optional so that
+    # canonical CSV/Parquet columns map without it
+    from fdtool.sim.logger import CHANNEL_MAP
+
+    assert ac.channels == CHANNEL_MAP
     assert reference_config(name).name == ac.name
     fc = flight_condition(ac)
     assert fc.V_mps > 0 and fc.qbar_Pa > 0

@@ -141,8 +141,8 @@ def test_cli_writes_log_and_truth_bit_for_bit(fmt, tmp_path) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     assert (a / f"flight.{fmt}").read_bytes() == (b / f"flight.{fmt}").read_bytes()
     assert (a / f"flight.{fmt}.truth.json").read_bytes() == (b / f"flight.{fmt}.truth.json").read_bytes()
-    f = fdtool.read(a / f"flight.{fmt}")
-    assert set(f.names) >= {"q", "alpha", "de", "az"}
+    f = fdtool.apply_mapping(fdtool.read(a / f"flight.{fmt}"), fdtool.load_aircraft("f4"))
+    assert set(f.names) >= {"q", "alpha", "de", "az", "phi", "theta", "psi"}
     truth = json.loads((a / f"flight.{fmt}.truth.json").read_text())
     assert truth["seed"] == 3 and truth["noise"]["noise_level"] == 0.05
 
@@ -189,9 +189,13 @@ def test_sample_flights_exist_small_and_consistent_with_their_truth(repo_dir) ->
         truth_path = d / f"{name}.truth.json"
         total += (d / name).stat().st_size + truth_path.stat().st_size
         truth = json.loads(truth_path.read_text())
-        f = fdtool.read(d / name)
-        names = f.names
-        assert sorted(names) == sorted(truth["channels"]), name
+        raw = fdtool.read(d / name)
+        if name.endswith(".mcap"):  # autopilot topics (fdtool.sim.logger), read through the config's map
+            assert any(n.startswith("/imu/") for n in raw.names) and "/attitude/q_w" in raw.names
+        f = fdtool.apply_mapping(raw, fdtool.load_aircraft(repo_dir / "configs" / truth["aircraft"]["config"]))
+        # air-relative body velocities are not logged (an autopilot derives them)
+        names = [n for n in f.names if n in truth["channels"]]
+        assert set(truth["channels"]) - set(names) <= {"u", "v", "w"}, name
         assert all(n in CANONICAL for n in names)
         assert truth["maneuvers"], name
         assert (repo_dir / "configs" / truth["aircraft"]["config"]).exists()
