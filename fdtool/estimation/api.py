@@ -229,6 +229,23 @@ def fit_frequency(
     (no bias: the zero frequency is not used).  Angular accelerations that were not
     logged enter as jω times the transform of the rates (``y_dot_of``).
 
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    datas : sequence of CoefficientData
+        The segments (same sample interval).
+    regressors : sequence of str
+        Regressors to use (those the ``ee`` fit kept, so the tables compare).
+    settings : EstimationSettings, optional
+        Frequencies ``freq_min_hz``/``freq_max_hz``/``freq_step_hz`` (Hz; those at or above
+        the Nyquist frequency are dropped), ``confidence``, ``cov_type``.
+
+    Returns
+    -------
+    EstimationResult
+        ``method = "fd"`` (see :func:`fdtool.estimation.frequency.fit_frequency_domain`).
+
     Raises
     ------
     EstimationError
