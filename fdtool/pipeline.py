@@ -27,12 +27,15 @@ import traceback
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .errors import ConfigError, EstimationError, FdtoolError, MappingError, ReaderError
 from .settings import Settings
 from .version import __version__
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: canonical channels every analysis needs (rates, specific forces, air data);
 #: the controls are checked separately (any of ``CONTROLS`` will do)
@@ -127,8 +130,9 @@ class FlightOutcome:
         """The failure was the input's fault (unreadable, missing channels, bad config)."""
         return self.status == "failed" and self.error_type in {e.__name__ for e in INPUT_ERRORS}
 
-    def table(self):  # -> pandas.DataFrame
-        """All estimates as one frame (see :func:`fdtool.report.tables.derivatives_frame`)."""
+    def table(self) -> "pd.DataFrame":
+        """All estimates as one frame (see :func:`fdtool.report.tables.derivatives_frame`); read back
+        from ``derivatives.csv`` for outcomes loaded from disk."""
         from .report.tables import derivatives_frame
 
         if self.results:

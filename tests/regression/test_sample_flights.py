@@ -75,3 +75,17 @@ def test_deliberate_change_is_caught(results, tmp_path: Path, capsys):
     assert "aircraft config differ" in text  # the provenance note says why
     fails = [c.get("name") for c in ET.parse(junit).getroot().iter("testcase") if c.find("failure") is not None]
     assert "Cm_alpha" in fails and "Cm_de" in fails
+
+
+def test_regress_identifies_logs_first(tmp_path: Path, capsys):
+    """Given a log instead of results, regress identifies it (same default settings) and compares."""
+    log = REPO / "sample_data" / "b747_lateral.csv"
+    cfg = next((c for l, c, _ in sample_flights() if l == log), None)
+    if cfg is None:
+        pytest.skip("b747_lateral sample flight missing")
+    code = _run(["regress", "--baseline", str(BASELINE), str(log), "--aircraft", str(cfg), "-q",
+                 "--set", "report.figures=false", "--out", str(tmp_path / "r")])
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert (tmp_path / "r" / "b747_lateral" / "derivatives.csv").exists()
+    assert "settings differ" in text  # figures off: another settings hash, noted, numbers unchanged
