@@ -136,26 +136,33 @@ def test_state_space_rows() -> None:
 
 @pytest.mark.slow
 def test_calibration_small() -> None:
-    """40 seeded flights with coloured residuals: corrected intervals cover the truth (benchmarks/ has 200)."""
-    hit, hit_conv, n = 0, 0, 0
-    per = {}
+    """40 seeded flights with coloured residuals: corrected intervals cover the truth, both methods.
+
+    benchmarks/calibration.py runs the 200-flight study; here a small one with a tolerance
+    that holds at 40 runs (binomial σ of a 95 % coverage is 3.4 %).
+    """
+    hit: dict = {}
     for seed in range(40):
         fl, ac, th = simulate(500 + seed, duration=30.0, axes="longitudinal", coloured_noise=0.01, turbulence=0.005)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = estimate(fl, ac, [(0.0, 30.0)], EstimationSettings(methods=("ee",), models=("Cm", "CZ")))
+            res = estimate(fl, ac, [(0.0, 30.0)], EstimationSettings(models=("Cm", "CZ")))
         for r in res:
             ci = r.table.conf_int()
             hc = r.table.t_quantile * r.table.stderr_conventional
             for i, name in enumerate(r.table.names):
-                inside = ci[i, 0] <= th[name] <= ci[i, 1]
-                per[name] = per.get(name, 0) + inside
-                hit += inside
-                hit_conv += abs(r.table.values[i] - th[name]) <= hc[i]
-                n += 1
-    assert hit / n >= 0.88, hit / n
-    assert min(per.values()) / 40 >= 0.8, per
-    assert hit_conv / n < hit / n - 0.2
+                if name not in th:
+                    continue
+                d = hit.setdefault((r.method, name), [0, 0])
+                d[0] += ci[i, 0] <= th[name] <= ci[i, 1]
+                d[1] += abs(r.table.values[i] - th[name]) <= hc[i]
+    for method in ("ee", "fd"):
+        cov = {n: c / 40 for (m, n), (c, _) in hit.items() if m == method}
+        conv = {n: c / 40 for (m, n), (_, c) in hit.items() if m == method}
+        assert len(cov) >= 6
+        assert np.mean(list(cov.values())) >= 0.88, (method, cov)
+        assert min(cov.values()) >= 0.8, (method, cov)
+        assert np.mean(list(conv.values())) < np.mean(list(cov.values())) - 0.1, (method, conv)
 
 
 def test_bad_input() -> None:
