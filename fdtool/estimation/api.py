@@ -472,6 +472,15 @@ def _json_ready(x: Any) -> Any:
     return x
 
 
+def _model_entry(r: EstimationResult) -> dict[str, Any]:
+    """A result's JSON entry: table rows, fit statistics, and the regressor correlation matrix."""
+    d = r.to_dict()
+    if r.correlation is not None and len(r.regressors):
+        d["regressor_correlation"] = {"regressors": list(r.regressors), "matrix": np.asarray(r.correlation).tolist()}
+    d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
+    return d
+
+
 def estimate_file(
     path: Any,
     aircraft: Any,
@@ -574,7 +583,7 @@ def estimate_file(
         "provenance": {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
                        "aircraft": ac.name, "settings_hash": settings.hash(), "rate_hz": rate,
                        "segments": [list(segment_range(s)) for s in segs]},
-        "models": [r.to_dict() for r in results],
+        "models": [_model_entry(r) for r in results],
         "parameters": frame.to_dict(orient="records"),
     }
     with atomic_directory(out, overwrite=overwrite) as tmp:

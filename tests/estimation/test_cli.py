@@ -65,6 +65,10 @@ def test_estimate_writes_tables(files: tuple[Path, Path], tmp_path: Path, capsys
     doc = json.loads((out / "derivatives.json").read_text())
     assert {m["model"] for m in doc["models"]} >= {"Cm", "Cn"}
     assert all("r2" in m["fit"] and "condition_number" in m["fit"] for m in doc["models"])
+    ee_cm = next(m for m in doc["models"] if m["model"] == "Cm" and m["method"] == "ee")
+    corr = ee_cm["regressor_correlation"]
+    assert corr["regressors"] == ["alpha", "q", "de"] and len(corr["matrix"]) == 3
+    assert corr["matrix"][0][0] == pytest.approx(1.0)
     assert doc["provenance"]["segments"] == [[0.0, 12.0]]
     assert (out / "Cm_estimates.png").exists() and (out / "Cm_ee_fit.png").exists()
     assert "Cm by ee" in stdout
