@@ -277,6 +277,7 @@ class FlightView:
         self.band_hz = band_hz
         self._noise: dict[str, float] = {}
         self._clean: dict[str, np.ndarray] = {}
+        self._trim: dict[tuple[str, float], np.ndarray] = {}
 
     def has(self, name: str) -> bool:
         """Whether channel ``name`` is in the flight."""
@@ -298,6 +299,27 @@ class FlightView:
             self._clean[name] = v
         return self._clean[name]
 
+    def trim(self, name: str, trim_s: float) -> np.ndarray:
+        """Running trim of channel ``name`` over the whole flight (:func:`running_trim`), cached.
+
+        After a scan the window trims of :class:`WindowFeatures` are used (the
+        same running median, already computed), held over each window's centre.
+        """
+        key = (name, float(trim_s))
+        if key not in self._trim:
+            self._trim[key] = running_trim(self.x(name), self.fs, trim_s)
+        return self._trim[key]
+
+    def adopt_trims(self, feats: WindowFeatures, trim_s: float) -> None:
+        """Take the per-window trims of a scan as the channels' running trims (no second median)."""
+        n = self.t.size
+        step_n = max(1, int(round(feats.step_s * self.fs)))
+        win_n = int(round(feats.window_s * self.fs))
+        w = np.clip((np.arange(n) - win_n // 2) // step_n, 0, max(feats.n_windows - 1, 0))
+        for c, tr in feats.trim.items():
+            if tr.size:
+                self._trim.setdefault((c, float(trim_s)), tr[w])
+
     def noise(self, name: str) -> float:
         """Noise standard deviation of channel ``name`` (floored, > 0), its unit."""
         if name not in self._noise:
@@ -314,13 +336,13 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
 
 
-def _trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float) -> float:
+def _trim(view: "FlightView", c: str, i0: int, i1: int, trim_s: float) -> float:
     """Trim value over a segment: the median of the running trim (:func:`running_trim`) there.
 
     Not the samples just before the segment: those may be the end of a
     previous maneuver (a multisine flown twice).
     """
-    return float(np.median(running_trim(x, fs, i0, i1, trim_s)))
+    return float(np.median(view.trim(c, trim_s)[i0:i1]))
 
 
 def _airdata(view: FlightView, aircraft: Any, i0: int, i1: int) -> tuple[float, float, dict[str, str]]:
@@ -445,16 +467,17 @@ def predicted_stderr(view: FlightView, aircraft: Any, axis: str, i0: int, i1: in
     return out, info
 
 
-def _outside_trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float) -> float:
+def _outside_trim(view: "FlightView", c: str, i0: int, i1: int, trim_s: float) -> float:
     """A control's trim around a segment: the median of the half seconds just before and after it.
 
     A control is at trim on both sides of its input (a stuck surface or a
     retrim elsewhere in the flight does not matter); the running trim is the
     fallback at the ends of the flight.
     """
-    h = max(2, int(round(0.5 * fs)))
+    x = view.x(c)
+    h = max(2, int(round(0.5 * view.fs)))
     if i0 - h < 0 or i1 + h > x.size:
-        return _trim(x, fs, i0, i1, trim_s)
+        return _trim(view, c, i0, i1, trim_s)
     return float(np.median(np.concatenate([x[i0 - h:i0], x[i1:i1 + h]])))
 
 
@@ -470,7 +493,7 @@ def _segment_features(view: FlightView, spec: AxisSpec, i0: int, i1: int, s: Man
     trims: dict[str, float] = {}
     for c in chans:
         x = view.x(c)
-        tr = _outside_trim(x, view.fs, i0, i1, s.trim_s) if c in CONTROLS else _trim(x, view.fs, i0, i1, s.trim_s)
+        tr = _outside_trim(view, c, i0, i1, s.trim_s) if c in CONTROLS else _trim(view, c, i0, i1, s.trim_s)
         trims[c] = tr
         ms = float(np.mean((x[i0:i1] - tr) ** 2))
         snr[c] = math.sqrt(max(ms / view.noise(c) ** 2 - 1.0, 0.0))
@@ -602,20 +625,20 @@ def passing_windows(feats: "WindowFeatures", s: ManeuverSettings) -> np.ndarray:
             & (feats.band_fraction >= s.power_threshold) & (feats.corr_rate <= s.corr_rate_max))
 
 
-def running_trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float, block_s: float = 0.1) -> np.ndarray:
-    """Trim of a signal at every sample of ``i0:i1``: running median over ``trim_s`` of short block means.
+def running_trim(x: np.ndarray, fs: float, trim_s: float, block_s: float = 0.5) -> np.ndarray:
+    """Trim of a signal at every sample: running median over ``trim_s`` of block means.
 
-    A median much longer than a maneuver ignores the maneuver but follows a
-    step (a new trim, a stuck surface) exactly, to within one block.
+    A median much longer than a maneuver ignores the maneuver (even a long
+    pulse, as long as it fills less than half the span).  The median is
+    evaluated every eighth of its span and held in between: the trim moves
+    slowly by construction, and an hour-long flight stays cheap.
 
     Parameters
     ----------
     x : numpy.ndarray
-        Whole signal.
+        Uniformly sampled signal.
     fs : float
         Sample rate, Hz.
-    i0, i1 : int
-        Sample range wanted.
     trim_s : float
         Median span, s.
     block_s : float
@@ -623,22 +646,23 @@ def running_trim(x: np.ndarray, fs: float, i0: int, i1: int, trim_s: float, bloc
 
     Returns
     -------
-    numpy.ndarray, shape (i1 - i0,)
+    numpy.ndarray, same shape as ``x``
     """
     from numpy.lib.stride_tricks import sliding_window_view
 
+    n = x.size
     bn = max(1, int(round(block_s * fs)))
-    k = max(3, int(round(trim_s / (bn / fs))))
-    a = max(0, i0 - (k // 2 + 1) * bn)
-    b = min(x.size, i1 + (k // 2 + 1) * bn)
-    nb = (b - a) // bn
+    nb = n // bn
     if nb < 1:
-        return np.full(i1 - i0, float(np.median(x[i0:i1])))
-    means = x[a:a + nb * bn].reshape(nb, bn).mean(axis=1)
-    k = min(k, nb)
-    first = np.clip(np.arange(nb) - k // 2, 0, nb - k)
+        return np.full(n, float(np.median(x)) if n else 0.0)
+    means = x[: nb * bn].reshape(nb, bn).mean(axis=1)
+    k = min(max(3, int(round(trim_s / (bn / fs)))), nb)
+    hold = max(1, k // 8)
+    at = np.arange(0, nb, hold)
+    first = np.clip(at - k // 2, 0, nb - k)
     med = np.median(sliding_window_view(means, k)[first], axis=1)
-    return med[np.clip((np.arange(i0, i1) - a) // bn, 0, nb - 1)]
+    blk = np.minimum(np.arange(n) // bn, nb - 1)
+    return med[np.minimum(blk // hold, at.size - 1)]
 
 
 def _excursions(view: FlightView, names: Sequence[str], i0: int, i1: int, s: ManeuverSettings) -> dict[str, np.ndarray]:
@@ -659,7 +683,7 @@ def _excursions(view: FlightView, names: Sequence[str], i0: int, i1: int, s: Man
         if i1 - i0 < 2 * edge:
             continue
         seg = x[i0:i1]
-        e_run = np.abs(seg - running_trim(x, view.fs, i0, i1, s.trim_s))
+        e_run = np.abs(seg - view.trim(c, s.trim_s)[i0:i1])
         out[c] = np.minimum(e_run, np.abs(seg - edge_trim(seg, edge)))
     return out
 
@@ -770,7 +794,8 @@ def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int
     ``merge_gap_s`` are one cluster.
     """
     act = np.zeros(i1 - i0, dtype=bool)
-    for c, d in _excursions(view, inputs, i0, i1, s).items():
+    exc = _excursions(view, inputs, i0, i1, s)
+    for c, d in exc.items():
         thr = max(s.snr_usable * view.noise(c), s.activity_level * float(d.max()))
         if d.max() <= s.snr_usable * view.noise(c):
             continue
@@ -784,7 +809,6 @@ def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int
             out.append([a, b])
     # a cluster much smaller than the span's main input is a correction before
     # or after it (same rule as between controls: deliberate_inputs)
-    exc = _excursions(view, inputs, i0, i1, s)
     if out and exc:
         peak = [max(float(d[a:b].max()) for d in exc.values()) for a, b in out]
         floor = max(math.radians(s.min_input_deg), s.incidental_ratio * max(peak))
@@ -794,13 +818,16 @@ def _activity_clusters(view: FlightView, inputs: Sequence[str], i0: int, i1: int
 
 def _split_repeats(view: FlightView, inputs: Sequence[str], a: int, b: int, s: ManeuverSettings) -> list[tuple[int, int]]:
     """One range per period when the input is a multisine (or sweep) flown several times over."""
-    exc = _excursions(view, inputs, a, b, s)
-    if not exc:
+    if (b - a) < 2 * int(round(s.window_s * view.fs)):
+        return [(a, b)]  # too short to hold two periods
+    movers, peaks = deliberate_inputs(view, CONTROLS, a, b, s)
+    own = [c for c in inputs if c in peaks]
+    if not own:
         return [(a, b)]
-    main = max(exc, key=lambda c: float(exc[c].max()))
+    main = max(own, key=lambda c: peaks[c])
     u = view.x(main)[a:b]
     # every control moved on purpose here, of either axis: orthogonal multisines repeat together
-    movers = deliberate_inputs(view, CONTROLS, a, b, s)[0] or [main]
+    movers = movers or [main]
     L = repeat_period(np.column_stack([view.x(c)[a:b] for c in movers]), view.fs, s.window_s)
     if L is None:
         return [(a, b)]
@@ -843,6 +870,7 @@ def detect_maneuvers(flight: FlightData, aircraft: Any = None, settings: Maneuve
         feats = scan_axis(view, spec, s)
         if feats is None:
             continue
+        view.adopt_trims(feats, s.trim_s)
         ok = passing_windows(feats, s)
         # a maneuver is a run of windows in which a control moved that holds at
         # least one passing window; taking the whole run (not only the passing

@@ -61,11 +61,13 @@ def noise_std(x: np.ndarray, order: int = 3) -> float:
     x = x[np.isfinite(x)]
     if x.size < order + 3:
         return 0.0
-    d = np.abs(np.diff(x, n=order))
-    if d.size > 200_000:
-        # a spread-out subsample gives the same median to well under 1 % and
-        # keeps the whole-flight estimate cheap (hour-long flights)
-        d = d[:: d.size // 100_000]
+    if x.size > 200_000:
+        # 100 blocks of 1000 samples spread over the flight give the same median
+        # to well under 1 % and keep the whole-flight estimate cheap (hour-long flights)
+        starts = np.linspace(0, x.size - 1000, 100).astype(int)
+        d = np.abs(np.diff(x[starts[:, None] + np.arange(1000)], n=order, axis=1)).ravel()
+    else:
+        d = np.abs(np.diff(x, n=order))
     med = float(np.median(d))
     if med > 0:
         return 1.4826 * med / float(_DIFF_GAIN[order])
@@ -389,6 +391,8 @@ class WindowFeatures:
         the RMS of the signal above the noise over σ.
     snr_peak : dict of str to numpy.ndarray
         Seed 002's ratio: largest excursion from the trim over σ.
+    trim : dict of str to numpy.ndarray
+        Trim of each channel at each window (running median, ``trim_s``), channel units.
     response_snr, input_snr : numpy.ndarray
         Largest SNR over the responses / inputs per window.
     max_corr, corr_sum : numpy.ndarray
@@ -410,6 +414,7 @@ class WindowFeatures:
     noise: dict
     snr: dict
     snr_peak: dict
+    trim: dict
     response_snr: np.ndarray
     input_snr: np.ndarray
     max_corr: np.ndarray
@@ -492,7 +497,8 @@ def window_features(
     win_n = step_n * m
     X = np.column_stack([np.asarray(signals[c], dtype=np.float64) for c in names]) if names else np.empty((n, 0))
     # centre so that block sums stay small relative to the excursions
-    X = X - X.mean(axis=0) if n else X
+    centre = X.mean(axis=0) if n else np.zeros(X.shape[1])
+    X = X - centre
     sig = {}
     for i, c in enumerate(names):
         if noise and c in noise and noise[c] > 0:
@@ -559,7 +565,8 @@ def window_features(
     return WindowFeatures(
         t_start=t0 + starts / fs, window_s=win_n / fs, step_s=step_n / fs,
         responses=tuple(responses), inputs=tuple(inputs), regressors=tuple(regressors),
-        noise=sig, snr=snr, snr_peak=snr_peak, response_snr=response_snr, input_snr=input_snr,
+        noise=sig, snr=snr, snr_peak=snr_peak, trim={c: trim[:, i] + centre[i] for i, c in enumerate(names)},
+        response_snr=response_snr, input_snr=input_snr,
         max_corr=max_corr, corr_sum=corr_sum, corr_rate=corr_rate, condition_number=cond,
         dominant_freq_hz=dom, band_fraction=frac, band_power=tot,
     )
