@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import DataQualityWarning, ReaderError
 from ..flight import Channel, FlightData, ProcessingStep
+from .._json import jsonable
 
 #: epoch nanoseconds below this are not a plausible wall clock (before 2001-09-09)
 EPOCH_NS_MIN = 1_000_000_000 * 1_000_000_000
@@ -200,18 +201,10 @@ def build_flight(
     # raw_ns = clock_t0_ns + round(t * 1e9)
     meta[fmt]["clock_t0_ns"] = (t0 if time_unit == "ns" else int(round(t0f * 1e9))) if firsts else None
     step = ProcessingStep("read", {"format": fmt, "path": str(p), "sha256": sha256,
-                                   "options": {k: _jsonable(v) for k, v in (options or {}).items()}})
+                                   "options": {k: jsonable(v) for k, v in (options or {}).items()}})
     return FlightData(chans, meta, (step,))
 
 
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, (str, int, float, bool)) or v is None:
-        return v
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    return str(v)
 
 
 def require_file(path: Path) -> Path:

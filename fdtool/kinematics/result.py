@@ -4,34 +4,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from ..flight import FlightData
+from .._json import jsonable
 
 #: columns of :attr:`CompatibilityResult.table` (the first seven are the contract of docs/interfaces.md)
 TABLE_COLUMNS = ("parameter", "value", "stderr", "ci_low", "ci_high", "significant", "determined",
                  "nominal", "stderr_conventional", "unit", "note")
 
 
-def _clean(x: Any) -> Any:
-    """JSON-ready form: NaN/inf become None, numpy scalars become Python numbers."""
-    if isinstance(x, Mapping):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_clean(v) for v in x.tolist()]
-    if isinstance(x, (np.bool_, bool)):
-        return bool(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    return x
 
 
 @dataclass(frozen=True)
@@ -124,7 +109,7 @@ class CompatibilityResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (goes to ``compat.json``); NaN becomes ``null``."""
-        return _clean({
+        return jsonable({
             "parameters": self.table.to_dict(orient="records"),
             "initial_states": self.initial_states.to_dict(orient="records"),
             "residuals": self.residuals,

@@ -19,6 +19,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .._json import jsonable
 from ..aircraft import AircraftConfig
 from ..channels import CANONICAL
 from ..errors import ConfigError
@@ -333,24 +334,9 @@ def simulate_flight(
             for entry, f in zip(failure_truth, fails):
                 entry["dimensional_post_seed000"] = dimensional_derivatives(
                     ac, aero=entry["derivatives_post"], convention="seed000")
-    return SimResult(measured, _clean(truth), true_flight)
+    return SimResult(measured, jsonable(truth), true_flight)
 
 
-def _clean(x: Any) -> Any:
-    """JSON-ready copy: numpy scalars to Python, non-finite floats to None, tuples to lists."""
-    if isinstance(x, Mapping):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return [_clean(v) for v in x.tolist()]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return _json_float(float(x))
-    return x
 
 
 def write_simulation(result: SimResult, path: str | Path, format: str | None = None,  # noqa: A002
