@@ -141,7 +141,8 @@ class ManeuverSettings:
     activity_level : float
         A control is active where it departs from trim by more than this
         fraction of its peak excursion in the run (and by ``snr_usable`` σ);
-        sets the segment boundaries.  Default 0.05.
+        sets the segment boundaries.  Default 0.15 (a pilot's retrim of a
+        tenth of the input's size between two inputs is not activity).
     pad_s : float
         Time added before and after the control activity of a segment, s.
         Default 0.0 (the segment is the input).

@@ -12,12 +12,20 @@ A window *passes* (seed 002 §2.1.3, Table 2.5) when
    below ``corr_rate_max`` (in trim the "correlations" are those of sensor
    noise and jump from window to window; in a maneuver they are steady).
 
-Passing windows closer than ``merge_gap_s`` are merged; inside each merged run
-the samples where a control departs from its trim give the maneuver's
-boundaries (one segment per cluster of control activity).  Each segment is
-then rated on its own samples (not on windows): SNR, largest regressor |r|,
-condition number of the regressor correlation matrix, band content, and the
-standard errors an equation-error fit of the default model could reach there.
+A maneuver is a run of windows in which a control moved that holds at least
+one passing window.  Inside it the samples where a control departs from its
+trim give the boundaries (one segment per cluster of control activity closer
+than ``merge_gap_s``).  The trim is the smaller excursion of two references: a
+running median over ``trim_s`` (a long pulse is not a trim change) and the
+run's edge levels with a least-absolute-deviation change point between them (a
+retrim or a surface stuck in mid-flight is not a maneuver).  Controls and
+activity clusters much smaller than the largest concurrent input (any axis,
+``incidental_ratio``, ``min_input_deg``) are a pilot's corrections, not inputs.
+An input flown for several identical periods (a multisine) is cut into one
+segment per period.  Each segment is then rated on its own samples (not on
+windows): SNR, largest regressor |r|, condition number and effective rank of
+the regressor correlation matrix, band content, and the standard errors an
+equation-error fit of the default model could reach there.
 """
 
 from __future__ import annotations

@@ -15,7 +15,10 @@ matrix.  This module computes all of them for every window in one pass:
   (one ``einsum``); per window, these combine exactly (parallel-variance
   formula) over ``m`` blocks, so nothing is computed ``window/step`` times and
   there is no cancellation between large cumulative sums;
-* spectra are one batched real FFT of the Hann-tapered windows.
+* spectra are one batched real FFT (single precision) of the Hann-tapered
+  windows, taken at 50 % overlap and held for the windows in between;
+* the trim of each channel is a running median of block means over
+  ``trim_s``, evaluated every eighth of its span.
 
 Units: time s, frequency Hz, everything else in the channels' own units (SNR,
 correlations and condition numbers are dimensionless).

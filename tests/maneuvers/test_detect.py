@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 
@@ -278,3 +277,20 @@ def test_segment_json_round_trip(flights):
 def test_classify_shapes(kind, expected):
     u = np.repeat(np.array(kind, dtype=float), 10) * 0.03
     assert classify_input(u, 20.0, 0.0)[0] == expected
+
+
+def test_correlation_rate_criterion():
+    """Seed 002's correlation rate: windows whose regressor correlations jump about do not pass."""
+    sf = make_flight("de:3211@10,dt=0.5,amp=2", 30.0, seed=5)
+    from fdtool.maneuvers.detect import LONGITUDINAL, FlightView, passing_windows, scan_axis
+
+    s = ManeuverSettings()
+    f = scan_axis(FlightView(sf.flight, s.band_hz), LONGITUDINAL, s)
+    inside = (f.t_start >= 10.0) & (f.t_end <= 14.0)
+    entering = (f.t_start < 10.0) & (f.t_end > 10.0)
+    # steady inside the maneuver, jumping while the input enters the windows
+    assert np.median(f.corr_rate[inside]) < np.max(f.corr_rate[entering])
+    assert passing_windows(f, s).any()
+    strict = ManeuverSettings(corr_rate_max=0.0)
+    assert not passing_windows(f, strict).any()
+    assert detect_maneuvers(sf.flight, aircraft(), strict) == []
