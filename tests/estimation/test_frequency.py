@@ -333,7 +333,9 @@ def test_post_failure_split_stabilator(repo_dir) -> None:
     path = repo_dir / "sample_data" / "f4_failure.mcap"
     if not path.is_file():
         pytest.skip(f"{path} not found")
-    fl = fdtool.read(path)
+    # the MCAP carries autopilot topics: read it through the config's channel map
+    raw = fdtool.apply_mapping(fdtool.read(path), fdtool.load_aircraft(repo_dir / "configs" / "f4.toml"))
+    fl = raw.resample(raw["q"].rate_hz)
     post = json.loads(path.with_name(path.name + ".truth.json").read_text())["failures"][0]["dimensional_post"]
     m = fl.time >= 16.0
 
