@@ -16,8 +16,8 @@ RATING_COLOURS = {"good": "#2ca02c", "usable": "#ff7f0e", "poor": "#d62728"}
 
 #: axis -> (controls, responses) drawn in its panel, in degrees / deg/s
 AXIS_CHANNELS = {
-    "longitudinal": (("de",), ("alpha", "q", "theta")),
-    "lateral": (("da", "dr"), ("beta", "p", "r", "phi")),
+    "longitudinal": (("de", "de_left", "de_right"), ("alpha", "q", "theta")),
+    "lateral": (("da", "dr", "da_left", "da_right"), ("beta", "p", "r", "phi")),
 }
 
 
@@ -70,7 +70,7 @@ def plot_maneuvers(segments: Sequence[Any], flight: Any, ax: Any = None) -> Figu
                 ch = flight[c]
                 v = (ch.values - np.median(ch.values)) * deg
                 # colours after the controls' so a response never looks like a control
-                a2.plot(ch.time, v, lw=0.6, alpha=0.7, ls="--", color=f"C{k + 2}", label=f"{c} [deg{'/s' if c in 'pqr' else ''}]")
+                a2.plot(ch.time, v, lw=0.6, alpha=0.7, ls="--", color=f"C{k + len(ctl)}", label=f"{c} [deg{'/s' if c in 'pqr' else ''}]")
             a2.set_ylabel("response [deg, deg/s]")
             a2.legend(loc="upper right", fontsize=7, ncol=len(rsp))
         for s in segs:
