@@ -36,15 +36,16 @@ KINDS = ("de:doublet@{t},width=1,amp=2", "da:doublet@{t},width=1.5,amp=8", "de:3
          "dr:3211@{t},dt=0.7,amp=3", "de:multisine@{t},T=12,fmax=2,amp=1.5", "da,dr:multisine@{t},T=15,fmax=2,amp=8/3")
 
 
-def build_flight(duration_s: float, rate_hz: float, seed: int = 0):
-    """A long flight with one maneuver a minute; returns (FlightData, truth maneuvers)."""
+def build_flight(duration_s: float, rate_hz: float, seed: int = 0, every_s: float = 60.0):
+    """A long flight with one maneuver every ``every_s``; returns (FlightData, truth maneuvers)."""
     from fdtool.flight import Channel, FlightData
     from fdtool.sim.inputs import build_inputs, events_to_maneuvers, parse_input_spec
 
     rng = np.random.default_rng(seed)
     n = int(round(duration_s * rate_hz))
     t = np.arange(n) / rate_hz
-    spec = ";".join(KINDS[k % len(KINDS)].format(t=20 + 60 * k) for k in range(int((duration_s - 40) // 60) + 1))
+    count = int((duration_s - 40) // every_s) + 1
+    spec = ";".join(KINDS[k % len(KINDS)].format(t=20 + every_s * k) for k in range(count))
     events = parse_input_spec(spec)
     u = build_inputs(events, t)
     de, da, dr = (np.asarray(u.get(c, np.zeros(n))) for c in ("de", "da", "dr"))
@@ -69,6 +70,7 @@ def main() -> None:
     ap.add_argument("--duration-s", type=float, default=3600.0)
     ap.add_argument("--rate-hz", type=float, default=100.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--every-s", type=float, default=60.0, help="one maneuver every this many seconds")
     ap.add_argument("--json", action="store_true", help="print one JSON document")
     a = ap.parse_args()
 
@@ -77,7 +79,7 @@ def main() -> None:
     from fdtool.maneuvers.detect import AXIS_SPECS, FlightView, scan_axis
     from fdtool.settings import ManeuverSettings
 
-    flight, truth = build_flight(a.duration_s, a.rate_hz)
+    flight, truth = build_flight(a.duration_s, a.rate_hz, every_s=a.every_s)
     ac = AircraftConfig(name="bench", wing_area_m2=49.24, span_m=11.8, chord_m=4.88, mass_kg=17690.0,
                         Ixx_kgm2=33895.0, Iyy_kgm2=165681.0, Izz_kgm2=189543.0, Ixz_kgm2=2983.0,
                         flight_condition={"V_mps": 267.0, "rho_kgm3": 0.38})
