@@ -151,11 +151,16 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
             "maneuvers", lambda: plot_timeline(flight, segs))
 
     if outcome.compat is not None:
-        theirs = _external("compat", ("plot_compat", "plot_residuals", "plot_compat_residuals", "plot_reconstruction"))
-        add("compat_residuals.png", "Data compatibility: measured versus reconstructed",
-            "Air data and attitude measured and reconstructed from the kinematic equations with the estimated "
-            "instrument errors; the residuals should be noise.",
-            "compat", lambda: _draw(theirs, _plot_compat_fallback, outcome.compat))
+        recon = _external("compat", ("plot_compat", "plot_reconstruction"))
+        if recon is not None:
+            add("compat_reconstruction.png", "Data compatibility: measured versus reconstructed",
+                "Air data and attitude measured and reconstructed from the kinematic equations with the "
+                "estimated instrument errors, over the maneuvers fitted.",
+                "compat", lambda: recon(outcome.compat))
+        resid = _external("compat", ("plot_compat_residuals", "plot_residuals"))
+        add("compat_residuals.png", "Data compatibility: residuals",
+            "Measured minus reconstructed outputs; with the instrument errors removed they should be noise.",
+            "compat", lambda: _draw(resid, _plot_compat_fallback, outcome.compat))
 
     fit_theirs = _external("estimation", ("plot_fit", "plot_model_fit", "plot_measured_modelled"))
     fd_theirs = _external("frequency", ("plot_fd_fit",))
