@@ -10,12 +10,12 @@ what ``fdtool regress`` and batch resumption rely on.
 from __future__ import annotations
 
 import json
-import math
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from .._json import dumps_json, jsonable  # noqa: F401 - re-exported: the report's JSON is fdtool's one helper
 from ..estimation.results import TABLE_COLUMNS, EstimationResult
 
 #: fit statistics copied into every row of ``derivatives.csv`` (per model and method)
@@ -35,37 +35,6 @@ def _num(v: Any) -> float:
     except (TypeError, ValueError):
         return float("nan")
     return f
-
-
-def jsonable(obj: Any) -> Any:
-    """Turn numpy scalars/arrays, tuples and non-finite floats into plain JSON values.
-
-    NaN and ±inf become ``None`` so the files are strict JSON (browsers and
-    ``json.loads`` of other languages reject ``NaN``).
-    """
-    if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    if isinstance(obj, (int, str)) or obj is None:
-        return obj
-    if hasattr(obj, "to_dict"):
-        return jsonable(obj.to_dict())
-    return str(obj)
-
-
-def dumps_json(obj: Any) -> str:
-    """Deterministic, strict JSON text (sorted keys, two-space indent, trailing newline)."""
-    return json.dumps(jsonable(obj), indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
 def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
