@@ -273,17 +273,31 @@ class AircraftConfig:
         return atomic_write_text(Path(path), self.to_toml())
 
 
-def load_aircraft(spec: "str | Path | AircraftConfig") -> AircraftConfig:
-    """An :class:`AircraftConfig` from a path or an existing config.
+#: the reference aircraft of a source checkout (``configs/`` beside the package)
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
-    A bare name such as ``"f4"`` is looked up in the ``configs/`` folder shipped
-    beside the package (a source checkout) when it is not a file.
+
+def load_aircraft(spec: "str | Path | AircraftConfig") -> AircraftConfig:
+    """An :class:`AircraftConfig` from a path, a bare name, or an existing config.
+
+    A bare name such as ``"f4"`` (no suffix, no folder, not a file) is looked up in
+    the repository's ``configs/`` (source checkout or editable install) and then in
+    ``./configs`` of the working directory (an installed fdtool run from a checkout).
+
+    Raises
+    ------
+    ConfigError
+        No such file, or no config of that name (the message lists the known ones).
     """
     if isinstance(spec, AircraftConfig):
         return spec
     p = Path(spec)
-    if not p.exists() and p.suffix == "":
-        here = Path(__file__).resolve().parent.parent / "configs" / f"{p.name}.toml"
-        if here.exists():
-            p = here
-    return AircraftConfig.from_toml(p)
+    if p.suffix or p.exists() or len(p.parts) > 1:
+        return AircraftConfig.from_toml(p)
+    folders = [d for d in (CONFIG_DIR, Path.cwd() / "configs") if d.is_dir()]
+    for folder in folders:
+        path = folder / f"{p.name}.toml"
+        if path.exists():
+            return AircraftConfig.from_toml(path)
+    known = sorted({q.stem for d in folders for q in d.glob("*.toml")})
+    raise ConfigError(f"no aircraft config {str(spec)!r} (give a path, or one of: {', '.join(known) or 'none found'})")

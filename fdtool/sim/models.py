@@ -48,7 +48,6 @@ from ..atmosphere import G0, density, speed_of_sound
 from ..errors import ConfigError
 
 #: the configs shipped with the repository
-CONFIG_DIR = Path(__file__).resolve().parent.parent.parent / "configs"
 
 #: nondimensional derivatives the simulator's aerodynamic model uses (fdtool names)
 LONGITUDINAL_TERMS = {
@@ -82,17 +81,7 @@ def reference_config(name: "str | Path | AircraftConfig") -> AircraftConfig:
     name : str, Path or AircraftConfig
         Config stem, or a path to any aircraft config.
     """
-    if isinstance(name, AircraftConfig):
-        return name
-    p = Path(name)
-    if p.suffix == ".toml" or p.exists() or len(p.parts) > 1:
-        return load_aircraft(p)
-    for folder in (CONFIG_DIR, Path.cwd() / "configs"):
-        path = folder / f"{p.name}.toml"
-        if path.exists():
-            return load_aircraft(path)
-    known = sorted({q.stem for d in (CONFIG_DIR, Path.cwd() / "configs") if d.is_dir() for q in d.glob("*.toml")})
-    raise ConfigError(f"no aircraft config {str(name)!r} (give a path, or one of: {', '.join(known) or 'none found'})")
+    return load_aircraft(name)
 
 
 def sim_table(ac: AircraftConfig) -> Mapping[str, Any]:

@@ -149,9 +149,9 @@ def test_missing_flight_condition_is_an_error(tmp_path) -> None:
 
 
 def test_bare_names_are_found_in_the_working_directory(tmp_path, monkeypatch, configs_dir) -> None:
-    import fdtool.sim.models as models
+    import fdtool.aircraft as aircraft
 
-    monkeypatch.setattr(models, "CONFIG_DIR", tmp_path / "nowhere")  # as in a non-editable install
+    monkeypatch.setattr(aircraft, "CONFIG_DIR", tmp_path / "nowhere")  # as in a non-editable install
     (tmp_path / "configs").mkdir()
     (tmp_path / "configs" / "f4.toml").write_text((configs_dir / "f4.toml").read_text())
     monkeypatch.chdir(tmp_path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -127,7 +128,10 @@ def _run(args, cwd):
     return subprocess.run([sys.executable, "-m", "fdtool", *args], cwd=cwd, capture_output=True, text=True)
 
 
-CLI = ["simulate", "--aircraft", "f4", "--input", "de:doublet@1,width=1,amp=0.5", "--noise", "5%", "--seed", "3",
+# an absolute config path: the CLI runs in a temporary folder, where a bare name is not found
+# when fdtool is installed from a wheel (CI)
+F4 = str(Path(__file__).resolve().parents[2] / "configs" / "f4.toml")
+CLI = ["simulate", "--aircraft", F4, "--input", "de:doublet@1,width=1,amp=0.5", "--noise", "5%", "--seed", "3",
        "--duration", "3", "--fidelity", "linear"]
 
 
@@ -141,7 +145,7 @@ def test_cli_writes_log_and_truth_bit_for_bit(fmt, tmp_path) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     assert (a / f"flight.{fmt}").read_bytes() == (b / f"flight.{fmt}").read_bytes()
     assert (a / f"flight.{fmt}.truth.json").read_bytes() == (b / f"flight.{fmt}.truth.json").read_bytes()
-    f = fdtool.apply_mapping(fdtool.read(a / f"flight.{fmt}"), fdtool.load_aircraft("f4"))
+    f = fdtool.apply_mapping(fdtool.read(a / f"flight.{fmt}"), fdtool.load_aircraft(F4))
     assert set(f.names) >= {"q", "alpha", "de", "az", "phi", "theta", "psi"}
     truth = json.loads((a / f"flight.{fmt}.truth.json").read_text())
     assert truth["seed"] == 3 and truth["noise"]["noise_level"] == 0.05
