@@ -200,3 +200,24 @@ def test_python_api(samples):
     assert o.flight is not None and o.segments and np.isfinite(o.table()["value"]).all()
     with pytest.raises(fdtool.ReaderError):
         fdtool.identify(log.with_name("does_not_exist.mcap"), aircraft=cfg)
+
+
+def test_interrupted_report_leaves_nothing(samples, tmp_path: Path, monkeypatch):
+    """A failure (or Ctrl-C) while the outputs are written leaves no flight folder and no temporary one."""
+    import fdtool.report as rep
+    from fdtool.pipeline import process_flight
+    from fdtool.settings import Settings
+
+    log, cfg, _ = samples[0]
+    real = rep.write_outcome
+
+    def boom(outcome, folder):
+        (Path(folder) / "derivatives.csv").read_text()  # the tables are already there...
+        raise KeyboardInterrupt  # ...when the run is interrupted
+
+    monkeypatch.setattr(rep, "write_outcome", boom)
+    with pytest.raises(KeyboardInterrupt):
+        process_flight(log, cfg, Settings.from_toml(None, {"report.figures": False, "compat.enabled": False}),
+                       tmp_path)
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setattr(rep, "write_outcome", real)
