@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import matplotlib
 
@@ -11,9 +11,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from ..channels import CANONICAL  # noqa: E402
+
 _DISPLAY = {"rad": (180.0 / np.pi, "deg"), "m/s": (1.0, "m/s"), "m": (1.0, "m")}
-_UNIT = {"V": "m/s", "alpha": "rad", "beta": "rad", "phi": "rad", "theta": "rad", "psi": "rad", "h": "m",
-         "vn": "m/s", "ve": "m/s", "vd": "m/s"}
 
 
 def _axes(n: int, ax: Any, title: str) -> tuple[Figure, list[Any]]:
@@ -25,6 +25,25 @@ def _axes(n: int, ax: Any, title: str) -> tuple[Figure, list[Any]]:
     if len(axs) < n:
         raise ValueError(f"need {n} axes for the {n} outputs, got {len(axs)}")
     return axs[0].figure, axs[:n]
+
+
+def _per_output(result: Any, ax: Any, title: str,
+                draw: Callable[[Any, str, np.ndarray, float, str], None]) -> tuple[Figure, list[Any]]:
+    """One panel per output of ``result``, each drawn by ``draw(axes, channel, time, factor, unit)``.
+
+    ``factor`` converts the SI values to the display ``unit`` (rad to deg); the
+    panels share the labels, grid and time axis.
+    """
+    names = list(result.measured)
+    fig, axs = _axes(len(names), ax, f"{title}: {result.corrected.flight_id}")
+    for a, c in zip(axs, names):
+        # SI unit from the canonical vocabulary, shown as deg for angles
+        f, u = _DISPLAY.get(CANONICAL.get(c, ("",))[0], (1.0, ""))
+        draw(a, c, result.time, f, u)
+        a.set_ylabel(f"{c} [{u}]")
+        a.grid(True, alpha=0.3)
+    axs[-1].set_xlabel("time [s]")
+    return fig, axs
 
 
 def plot_compat(result: Any, ax: Sequence[Any] | Any = None) -> Figure:
@@ -41,17 +60,13 @@ def plot_compat(result: Any, ax: Sequence[Any] | Any = None) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    names = list(result.measured)
-    fig, axs = _axes(len(names), ax, f"data compatibility: {result.corrected.flight_id}")
-    t = result.time
-    for a, c in zip(axs, names):
-        f, u = _DISPLAY.get(_UNIT.get(c, ""), (1.0, ""))
+
+    def draw(a: Any, c: str, t: np.ndarray, f: float, u: str) -> None:
         a.plot(t, result.measured[c] * f, ".", ms=1.5, color="0.55", label="measured")
         a.plot(t, result.reconstructed[c] * f, "-", lw=1.0, color="C0", label="reconstructed")
-        a.set_ylabel(f"{c} [{u}]")
-        a.grid(True, alpha=0.3)
+
+    fig, axs = _per_output(result, ax, "data compatibility", draw)
     axs[0].legend(loc="upper right", fontsize="small")
-    axs[-1].set_xlabel("time [s]")
     return fig
 
 
@@ -63,25 +78,21 @@ def plot_compat_residuals(result: Any, ax: Sequence[Any] | Any = None) -> Figure
     result : CompatibilityResult
         Result of :func:`fdtool.kinematics.reconstruct`.
     ax : sequence of matplotlib Axes, optional
-        One axes per output; a new figure when omitted.
+        One axes per output, as for :func:`plot_compat`.
 
     Returns
     -------
     matplotlib.figure.Figure
+        One residual panel per output, heading residuals wrapped to ±180 deg.
     """
-    names = list(result.measured)
-    fig, axs = _axes(len(names), ax, f"compatibility residuals: {result.corrected.flight_id}")
-    t = result.time
-    for a, c in zip(axs, names):
-        f, u = _DISPLAY.get(_UNIT.get(c, ""), (1.0, ""))
+
+    def draw(a: Any, c: str, t: np.ndarray, f: float, u: str) -> None:
         e = result.measured[c] - result.reconstructed[c]
         if c == "psi":
             e = (e + np.pi) % (2 * np.pi) - np.pi
         a.plot(t, e * f, "-", lw=0.7, color="C3")
         a.axhline(0.0, color="0.3", lw=0.6)
         rms = result.residuals[c]["rms"] * f
-        a.set_ylabel(f"{c} [{u}]")
         a.text(0.01, 0.9, f"rms {rms:.3g} {u}", transform=a.transAxes, fontsize="small", va="top")
-        a.grid(True, alpha=0.3)
-    axs[-1].set_xlabel("time [s]")
-    return fig
+
+    return _per_output(result, ax, "compatibility residuals", draw)[0]
