@@ -30,6 +30,19 @@ def _deriv(x: np.ndarray, dt: float) -> np.ndarray:
     return out
 
 
+def _sensor_pos(aircraft: AircraftConfig | None, name: str) -> np.ndarray:
+    """Position of sensor ``name`` relative to the CG, m (body axes); zeros (at the CG) when not configured."""
+    if aircraft is None or name not in aircraft.sensors:
+        return np.zeros(3)
+    return aircraft.sensor_position(name)
+
+
+def _accel_pos(aircraft: AircraftConfig | None) -> np.ndarray:
+    """Accelerometer position, m: the ``accelerometer`` sensor, else the ``imu``, else the CG."""
+    has_acc = aircraft is not None and "accelerometer" in aircraft.sensors
+    return _sensor_pos(aircraft, "accelerometer" if has_acc else "imu")
+
+
 class _Model:
     """Measured data of one flight plus the output-error model; evaluates outputs for parameter vectors."""
 
@@ -47,14 +60,8 @@ class _Model:
         else:
             self.pqr_dot = np.stack([_deriv(x, self.dt) for x in self.pqr])
 
-        def pos(name: str) -> np.ndarray:
-            if aircraft is None or name not in aircraft.sensors:
-                return np.zeros(3)
-            return aircraft.sensor_position(name)
-
-        self.r_alpha, self.r_beta, self.r_pitot = pos("alpha_vane"), pos("beta_vane"), pos("pitot")
-        self.r_acc = pos("accelerometer") if (aircraft is not None and "accelerometer" in aircraft.sensors) \
-            else pos("imu")
+        self.r_alpha, self.r_beta, self.r_pitot = (_sensor_pos(aircraft, n) for n in ("alpha_vane", "beta_vane", "pitot"))
+        self.r_acc = _accel_pos(aircraft)
         Z = []
         for c in outputs:
             z = np.array(flight.values(c), dtype=float)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..channels import CANONICAL
 from ..errors import ConfigError, EstimationError
 from ..flight import FlightData
 from ..settings import CompatSettings
@@ -24,9 +25,9 @@ AIR = ("V", "alpha", "beta")
 ATT = ("phi", "theta", "psi")
 VEL = ("vn", "ve", "vd")
 STATES = ("u", "v", "w", "phi", "theta", "psi", "h")
-_STATE_UNIT = {"u": "m/s", "v": "m/s", "w": "m/s", "phi": "rad", "theta": "rad", "psi": "rad", "h": "m"}
-_OUT_UNIT = {"V": "m/s", "alpha": "rad", "beta": "rad", "phi": "rad", "theta": "rad", "psi": "rad", "h": "m",
-             "vn": "m/s", "ve": "m/s", "vd": "m/s"}
+# SI units of the states and outputs, from the canonical vocabulary (one source of truth)
+_STATE_UNIT = {c: CANONICAL[c][0] for c in STATES}
+_OUT_UNIT = {c: CANONICAL[c][0] for c in AIR + ATT + ("h",) + VEL}
 _DEG = math.pi / 180.0
 
 

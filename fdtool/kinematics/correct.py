@@ -13,7 +13,7 @@ import numpy as np
 from ..aircraft import AircraftConfig
 from ..flight import FlightData, ProcessingStep
 from . import equations as eq
-from .compat_model import _deriv
+from .compat_model import _accel_pos, _deriv, _sensor_pos
 from .compat_setup import AIR, ATT
 
 def correct_flight(flight: FlightData, est: dict[str, float], aircraft: AircraftConfig | None,
@@ -55,15 +55,10 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
                 x = np.interp(t + tau, t, x)
             new[c] = x
 
-    def pos(name: str) -> np.ndarray:
-        if aircraft is None or name not in aircraft.sensors:
-            return np.zeros(3)
-        return aircraft.sensor_position(name)
-
     vanes_done = acc_done = False
     if all(c in new for c in ("p", "q", "r")):
         w = np.stack([new["p"], new["q"], new["r"]])
-        ra, rb, rp = pos("alpha_vane"), pos("beta_vane"), pos("pitot")
+        ra, rb, rp = (_sensor_pos(aircraft, n) for n in ("alpha_vane", "beta_vane", "pitot"))
         have = [c for c in ("alpha", "beta") if c in new]
         if "V" in new and have and (np.any(ra) or np.any(rb) or np.any(rp)):
             # the CG air data that the pitot and vanes would read as measured: fixed-point
@@ -82,7 +77,7 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
             if "beta" in new:
                 new["beta"] = bc
             vanes_done = True
-        ra_acc = pos("accelerometer") if (aircraft is not None and "accelerometer" in aircraft.sensors) else pos("imu")
+        ra_acc = _accel_pos(aircraft)
         if all(c in new for c in ("ax", "ay", "az")) and np.any(ra_acc):
             wd = pqr_dot if pqr_dot is not None else np.stack([_deriv(x, dt) for x in w])
             a = eq.accel_to_cg(np.stack([new["ax"], new["ay"], new["az"]]), w, wd, ra_acc)
