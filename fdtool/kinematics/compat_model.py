@@ -60,7 +60,8 @@ class _Model:
         else:
             self.pqr_dot = np.stack([_deriv(x, self.dt) for x in self.pqr])
 
-        self.r_alpha, self.r_beta, self.r_pitot = (_sensor_pos(aircraft, n) for n in ("alpha_vane", "beta_vane", "pitot"))
+        self.r_alpha, self.r_beta, self.r_pitot = (_sensor_pos(aircraft, n)
+                                                   for n in ("alpha_vane", "beta_vane", "pitot"))
         self.r_acc = _accel_pos(aircraft)
         Z = []
         for c in outputs:

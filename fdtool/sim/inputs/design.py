@@ -143,6 +143,14 @@ def _band(u: np.ndarray, dt: float) -> np.ndarray:
     return np.array([float(lo), float(f[int(np.argmax(P))]), float(hi)])
 
 
+#: step inputs of ``design-input``: generator, event parameter, option, wording of the
+#: too-long error, ``ω_n Δt`` of the default step (Jategaonkar §2.5) and length in steps Δt
+_STEP_KINDS = {
+    "doublet": (doublet, "width_s", "--width", "a doublet of width", 2.3, 2),
+    "3-2-1-1": (three_two_one_one, "dt_s", "--step", "a 3-2-1-1 of step", 1.6, 7),
+}
+
+
 def design_input(
     axes: Sequence[str],
     duration_s: float,
@@ -239,20 +247,15 @@ def design_input(
             u = frequency_sweep(time, t0, T, fmin, fmax, amp, sweep)
             ev = InputEvent((a,), "sweep", t0, t0 + T, axis_of((a,)),
                             {"duration_s": T, "f0_hz": fmin, "f1_hz": fmax, "amplitude": float(amp), "sweep": sweep})
-        elif k == "doublet":
-            w = _check_positive("design-input --width", width_s) if width_s is not None else 2.3 / (2 * math.pi * fc)
-            if lead + 2 * w > T:
-                raise ConfigError(f"design-input: a doublet of width {w:g} s does not fit in --duration {T:g} s")
-            u = doublet(time, t0 + lead, w, amp)
-            ev = InputEvent((a,), "doublet", t0 + lead, t0 + lead + 2 * w, axis_of((a,)),
-                            {"width_s": w, "amplitude": float(amp)})
-        else:
-            d = _check_positive("design-input --step", step_s) if step_s is not None else 1.6 / (2 * math.pi * fc)
-            if lead + 7 * d > T:
-                raise ConfigError(f"design-input: a 3-2-1-1 of step {d:g} s does not fit in --duration {T:g} s")
-            u = three_two_one_one(time, t0 + lead, d, amp)
-            ev = InputEvent((a,), "3-2-1-1", t0 + lead, t0 + lead + 7 * d, axis_of((a,)),
-                            {"dt_s": d, "amplitude": float(amp)})
+        else:  # doublet or 3-2-1-1 after the lead-in, then free response to the end of the window
+            gen, pname, opt, what, wn_dt, n_dt = _STEP_KINDS[k]
+            given = width_s if k == "doublet" else step_s
+            d = _check_positive(f"design-input {opt}", given) if given is not None else wn_dt / (2 * math.pi * fc)
+            if lead + n_dt * d > T:
+                raise ConfigError(f"design-input: {what} {d:g} s does not fit in --duration {T:g} s")
+            u = gen(time, t0 + lead, d, amp)
+            ev = InputEvent((a,), k, t0 + lead, t0 + lead + n_dt * d, axis_of((a,)),
+                            {pname: d, "amplitude": float(amp)})
         win = u[i * n_win:(i + 1) * n_win]
         signals[a] = u
         # RPF over the active part of the window (the input itself, not the quiet time)
