@@ -69,19 +69,19 @@ class CompatibilityResult:
     skipped: list[tuple[str, str]] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
 
-    def value(self, name: str) -> float:
-        """Estimated value of parameter ``name`` (SI; NaN when undetermined)."""
+    def _cell(self, name: str, column: str) -> float:
         row = self.table.loc[self.table["parameter"] == name]
         if row.empty:
             raise KeyError(f"no compatibility parameter {name!r}")
-        return float(row["value"].iloc[0])
+        return float(row[column].iloc[0])
+
+    def value(self, name: str) -> float:
+        """Estimated value of parameter ``name`` (SI; NaN when undetermined)."""
+        return self._cell(name, "value")
 
     def stderr(self, name: str) -> float:
         """Standard error of parameter ``name`` (SI; NaN when undetermined)."""
-        row = self.table.loc[self.table["parameter"] == name]
-        if row.empty:
-            raise KeyError(f"no compatibility parameter {name!r}")
-        return float(row["stderr"].iloc[0])
+        return self._cell(name, "stderr")
 
     def plot(self, ax: Any = None) -> Any:
         """Measured versus reconstructed outputs (see :func:`fdtool.plotting.compat.plot_compat`)."""

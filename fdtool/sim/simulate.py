@@ -339,6 +339,22 @@ def simulate_flight(
 
 
 
+def _truth_path(p: Path, overwrite: bool) -> Path:
+    """``<p>.truth.json``, after checking that neither it nor the log ``p`` would be overwritten unasked.
+
+    Raises
+    ------
+    ConfigError
+        When one of them exists and ``overwrite`` is false.
+    """
+    truth_path = p.with_name(p.name + ".truth.json")
+    if not overwrite:
+        for q in (p, truth_path):
+            if q.exists():
+                raise ConfigError(f"{q} exists; use --overwrite to replace it")
+    return truth_path
+
+
 def write_simulation(result: SimResult, path: str | Path, format: str | None = None,  # noqa: A002
                      overwrite: bool = False) -> tuple[Path, Path]:
     """Write the measured flight (``fdtool.io.write``) and ``FILE.truth.json`` beside it, atomically.
@@ -364,11 +380,7 @@ def write_simulation(result: SimResult, path: str | Path, format: str | None = N
     from ..io.atomic import atomic_write_text
 
     p = Path(path)
-    truth_path = p.with_name(p.name + ".truth.json")
-    if not overwrite:
-        for q in (p, truth_path):
-            if q.exists():
-                raise ConfigError(f"{q} exists; use --overwrite to replace it")
+    truth_path = _truth_path(p, overwrite)
     from .logger import to_autopilot_layout
 
     fmt = format or p.suffix.lower().lstrip(".")
@@ -444,11 +456,7 @@ def simulate_to_file(
         raise ConfigError(f"--format must be csv, parquet or mcap, got {format!r}")
     if format is None and p.suffix.lower() not in (".csv", ".parquet", ".pq", ".mcap"):
         raise ConfigError(f"{p}: cannot tell the format from the suffix {p.suffix!r}; give --format")
-    truth_path = p.with_name(p.name + ".truth.json")
-    if not overwrite:
-        for q in (p, truth_path):
-            if q.exists():
-                raise ConfigError(f"{q} exists; use --overwrite to replace it")
+    _truth_path(p, overwrite)
     if p.is_dir():
         raise ConfigError(f"{p} is a directory, not a file")
     options.setdefault("flight_id", p.name.split(".")[0])
