@@ -10,13 +10,27 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from ..errors import ReaderError
 from ..flight import FlightData
 from ._common import lazy_import
+
+def _compression_types() -> dict[str, Any]:
+    """The mcap library's chunk compressions by option name (imported lazily with the library)."""
+    from mcap.writer import CompressionType
+
+    return {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+
+
+def _register_number_schema(writer: Any, name: str, fields: Iterable[str]) -> int:
+    """Register a ``jsonschema`` of an object whose ``fields`` are numbers; returns the schema id."""
+    props = {fld: {"type": "number"} for fld in fields}
+    return writer.register_schema(name=name, encoding="jsonschema",
+                                  data=json.dumps({"type": "object", "properties": props}).encode())
+
 
 def _topic_of(name: str) -> tuple[str, str]:
     """``"/imu/p"`` -> ``("/imu", "p")``; ``"q"`` -> ``("/fdtool", "q")``."""
@@ -49,11 +63,11 @@ def write_mcap(flight: FlightData, path: Path, compression: str = "zstd", chunk_
         JSON in the channel metadata; the flight's scalar meta in a ``fdtool``
         metadata record.
     """
-    from mcap.writer import CompressionType, Writer
+    from mcap.writer import Writer
 
     from .atomic import atomic_path
 
-    comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}.get(compression)
+    comp = _compression_types().get(compression)
     if comp is None:
         raise ReaderError(f"{path}: unknown MCAP compression {compression!r} (zstd, lz4, none)")
     groups: dict[str, list[tuple[str, Any]]] = {}
@@ -70,9 +84,7 @@ def write_mcap(flight: FlightData, path: Path, compression: str = "zstd", chunk_
         w.start(profile="", library="fdtool")
         cids: dict[str, int] = {}
         for topic, members in groups.items():
-            props = {fld: {"type": "number"} for fld, _ in members}
-            sid = w.register_schema(name=f"fdtool{topic.replace('/', '.')}", encoding="jsonschema",
-                                    data=json.dumps({"type": "object", "properties": props}).encode())
+            sid = _register_number_schema(w, f"fdtool{topic.replace('/', '.')}", [fld for fld, _ in members])
             md = {"units": json.dumps({fld: c.unit for fld, c in members}),
                   "fdtool_names": json.dumps({fld: c.name for fld, c in members if c.name != f"{topic}/{fld}"})}
             cids[topic] = w.register_channel(topic=topic, message_encoding="json", schema_id=sid, metadata=md)
@@ -173,11 +185,9 @@ def write_ros2_imu_mcap(
         ``path``.
     """
     ros2w = lazy_import("mcap_ros2.writer", "ros2", path, "ROS 2 messages (writing)")
-    from mcap.writer import CompressionType
-
     from .atomic import atomic_path
 
-    comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
+    comp = _compression_types()[compression]
     time_ns = np.asarray(time_ns, dtype=np.int64)
     n = time_ns.size
     q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)) if quat_xyzw is None else np.asarray(quat_xyzw, dtype=float)
@@ -198,9 +208,7 @@ def write_ros2_imu_mcap(
         jcid = []
         cols = []
         for jt, (tt, fields) in json_topics.items():
-            props = {fld: {"type": "number"} for fld in fields}
-            sid = raw.register_schema(name=f"bench{jt.replace('/', '.')}", encoding="jsonschema",
-                                      data=json.dumps({"type": "object", "properties": props}).encode())
+            sid = _register_number_schema(raw, f"bench{jt.replace('/', '.')}", fields)
             jcid.append(raw.register_channel(topic=jt, message_encoding="json", schema_id=sid, metadata={}))
             cols.append({fld: np.asarray(v, dtype=float).tolist() for fld, v in fields.items()})
         g, a = np.asarray(gyro, dtype=float).tolist(), np.asarray(accel, dtype=float).tolist()
