@@ -1,26 +1,39 @@
 """Calibration of the 95 % intervals: do they cover the truth 95 % of the time?
 
 Monte-Carlo over seeded simulated flights whose equation-error residuals are
-coloured, for both methods (``ee`` time domain, ``fd`` frequency domain):
+coloured, for both methods (``ee`` time domain, ``fd`` frequency domain), three
+studies:
 
-* ``sim`` study: :func:`fdtool.sim.simulate_flight` (nonlinear F-4 of
-  ``configs/f4.toml``, Dryden turbulence), lateral-directional maneuver
+* ``sim_lat``: :func:`fdtool.sim.simulate_flight` (nonlinear F-4 of
+  ``configs/f4.toml``, light Dryden turbulence), lateral-directional maneuver
   (aileron 3-2-1-1, rudder doublet), models CY, Cl, Cn.  The vanes and the
   accelerometer are off the CG (fdtool moves them); the residuals are the
   unmeasured rotational gusts (coloured by the Dryden filters) and first-order
   Gauss–Markov noise (0.3 s) on the logged ``ay pdot rdot``.
-* ``exact`` study: the small simulator of ``tests/estimation/helpers.py``
-  (F-4 derivatives, exactly linear aerodynamics, both axes) with first-order
-  Gauss–Markov noise (correlation time 0.3 s) on the logged accelerations and
-  angular accelerations, plus gust forcing of α̇ and β̇; models CZ, CX, Cm,
-  CY, Cl, Cn.
+* ``sim_lon``: the same simulator and turbulence with
+  ``configs/f4_calibration.toml`` (the F-4 with the α̇ and airspeed derivatives
+  set to zero, so that the simulated aerodynamics have exactly the structure
+  ``C ~ α + q + δe`` of the default longitudinal models; the study tests the
+  error bars, not the model structure), stabilator 3-2-1-1 and doublet, models
+  CL, CD, Cm, Gauss–Markov noise (0.3 s) on the logged ``ax az qdot``.  The
+  lift and drag are fitted in wind axes because that is where the simulated
+  aerodynamics are linear: the body-axis CX = −CD cos α + CL sin α carries
+  products ΔCL·Δα whose size, for the few-degree α excursions of a maneuver, is
+  comparable with CX's first-order signal, so a linear CX (and, less so, CZ)
+  model has no unambiguous truth (see benchmarks/README.md ``## calibration``).
+* ``exact``: the small simulator of ``tests/estimation/helpers.py`` (F-4
+  derivatives, exactly linear aerodynamics in body axes, both axes) with
+  first-order Gauss–Markov noise (correlation time 0.3 s) on the logged
+  accelerations and angular accelerations, plus gust forcing of α̇ and β̇;
+  models CZ, CX, Cm, CY, Cl, Cn.
 
-Printed per method and parameter: the truth, the mean and scatter of the
-estimates, the RMS corrected and conventional standard errors, and the coverage
-of the corrected (``stderr``) and conventional intervals.  Run::
+One table over all studies: study, model, parameter, method, truth, mean and
+scatter (sd) of the estimates, the mean corrected standard error over that
+scatter (1 = honest error bars), and the coverage of the corrected (``stderr``)
+and conventional 95 % intervals.  Run::
 
-    python benchmarks/calibration.py --runs 200            # both studies
-    python benchmarks/calibration.py --runs 200 --study sim
+    python benchmarks/calibration.py --runs 200                  # all three studies
+    python benchmarks/calibration.py --runs 200 --study sim_lon --jobs 2
 
 The target (issue 6): corrected coverage 90–98 % per parameter; the
 conventional coverage is expected to be lower.
@@ -33,6 +46,7 @@ import sys
 import time
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,88 +56,166 @@ sys.path.insert(0, str(REPO))
 from fdtool.estimation import estimate  # noqa: E402
 from fdtool.settings import EstimationSettings  # noqa: E402
 
-SIM_INPUTS = "da:3211@2,dt=0.6,amp=4;dr:doublet@12,width=1,amp=3"
+#: lateral maneuver of ``sim_lat`` (deg, s)
+SIM_LAT_INPUTS = "da:3211@2,dt=0.6,amp=4;dr:doublet@12,width=1,amp=3"
+#: longitudinal maneuver of ``sim_lon``: α excursions of about 1-2 deg
+SIM_LON_INPUTS = "de:3211@2,dt=0.4,amp=1.5;de:doublet@12,width=0.5,amp=-1.5"
+STUDIES = ("exact", "sim_lat", "sim_lon")
+SEED0 = 10_000
 
 
-def _flights_sim(runs: int, seed0: int, duration: float):
+def flight(study: str, seed: int, duration: float = 30.0) -> tuple[Any, Any, dict[str, float], tuple[str, ...]]:
+    """One seeded flight of ``study``: (FlightData, AircraftConfig, truth, models).
+
+    Parameters
+    ----------
+    study : {"exact", "sim_lat", "sim_lon"}
+        See the module docstring.
+    seed : int
+        Seed of every random draw of the flight.
+    duration : float
+        Flight length, s.
+    """
+    if study == "exact":
+        from tests.estimation.helpers import simulate
+
+        fl, ac, th = simulate(seed, duration=duration, coloured_noise=0.01, tau=0.3, turbulence=0.005)
+        return fl, ac, th, ("CZ", "CX", "Cm", "CY", "Cl", "Cn")
     from fdtool.aircraft import load_aircraft
     from fdtool.sim import simulate_flight
     from fdtool.sim.sensors import SensorSpec
 
-    ac = load_aircraft(REPO / "configs" / "f4.toml")
-    # coloured (Gauss-Markov, 0.3 s) noise on the outputs' sensors: accelerometer, angular accelerations
-    noise = SensorSpec(colored={"ay": (0.03, 0.3), "pdot": (0.01, 0.3), "rdot": (0.01, 0.3)})
-    for k in range(runs):
-        r = simulate_flight(ac, SIM_INPUTS, duration, dt=0.02, seed=seed0 + k, turbulence="light", noise=noise)
-        truth = dict(r.truth["derivatives"])
-        yield r.flight, ac, truth, ("CY", "Cl", "Cn")
+    if study == "sim_lat":
+        ac = load_aircraft(REPO / "configs" / "f4.toml")
+        # coloured (Gauss-Markov, 0.3 s) noise on the outputs' sensors: accelerometer, angular accelerations
+        noise = SensorSpec(colored={"ay": (0.03, 0.3), "pdot": (0.01, 0.3), "rdot": (0.01, 0.3)})
+        r = simulate_flight(ac, SIM_LAT_INPUTS, duration, dt=0.02, seed=seed, turbulence="light", noise=noise)
+        return r.flight, ac, dict(r.truth["derivatives"]), ("CY", "Cl", "Cn")
+    if study == "sim_lon":
+        ac = load_aircraft(REPO / "configs" / "f4_calibration.toml")
+        # qdot noise 0.003 rad/s^2 is about 0.01 in Cm (qbar S c / Iyy = 20 rad/s^2): as in sim_lat
+        noise = SensorSpec(colored={"ax": (0.03, 0.3), "az": (0.03, 0.3), "qdot": (0.003, 0.3)})
+        r = simulate_flight(ac, SIM_LON_INPUTS, duration, dt=0.02, seed=seed, turbulence="light", noise=noise)
+        return r.flight, ac, dict(r.truth["derivatives"]), ("CL", "CD", "Cm")
+    raise ValueError(f"unknown study {study!r} (known: {', '.join(STUDIES)})")
 
 
-def _flights_exact(runs: int, seed0: int, duration: float):
-    from tests.estimation.helpers import simulate
+def flight_records(study: str, seed: int, duration: float = 30.0) -> list[tuple]:
+    """Estimate one flight of ``study`` with both methods.
 
-    for k in range(runs):
-        fl, ac, th = simulate(seed0 + k, duration=duration, coloured_noise=0.01, tau=0.3, turbulence=0.005)
-        yield fl, ac, th, ("CZ", "CX", "Cm", "CY", "Cl", "Cn")
+    Returns
+    -------
+    list of tuple
+        ``(model, parameter, method, truth, estimate, stderr, stderr_conventional,
+        covered, covered_conventional)`` per estimated parameter that has a truth
+        (biases ``*_0`` excluded: they absorb the trim and are not derivatives).
+    """
+    fl, ac, truth, models = flight(study, seed, duration)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = estimate(fl, ac, [(fl.t_start, fl.t_end)], EstimationSettings(methods=("ee", "fd"), models=models))
+    out = []
+    for r in res:
+        t = r.table
+        ci = t.conf_int()
+        hc = t.t_quantile * t.stderr_conventional
+        for i, name in enumerate(t.names):
+            if name not in truth or name.endswith("_0"):
+                continue
+            out.append((r.model, name, r.method, truth[name], float(t.values[i]), float(t.stderr[i]),
+                        float(t.stderr_conventional[i]), bool(ci[i, 0] <= truth[name] <= ci[i, 1]),
+                        bool(abs(t.values[i] - truth[name]) <= hc[i])))
+    return out
 
 
-def run(study: str, runs: int, seed0: int = 10_000, duration: float = 30.0) -> dict:
-    """Coverage statistics of one study: {(method, parameter): dict of arrays}."""
-    gen = _flights_sim if study == "sim" else _flights_exact
+def _job(args: tuple[str, int, float]) -> list[tuple]:
+    return flight_records(*args)
+
+
+def run(study: str, runs: int, seed0: int = SEED0, duration: float = 30.0, jobs: int = 1) -> dict:
+    """Coverage statistics of one study over ``runs`` flights (seeds ``seed0 …``).
+
+    Returns
+    -------
+    dict
+        ``{(model, parameter, method): {"truth", "est", "se", "sec", "cov", "covc"}}``
+        with lists over the flights.
+    """
+    tasks = [(study, seed0 + k, duration) for k in range(runs)]
+    if jobs > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(jobs) as pool:
+            per_flight = pool.map(_job, tasks, chunksize=4)
+    else:
+        per_flight = [flight_records(*t) for t in tasks]
     acc: dict = {}
-    for fl, ac, truth, models in gen(runs, seed0, duration):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = estimate(fl, ac, [(fl.t_start, fl.t_end)], EstimationSettings(methods=("ee", "fd"), models=models))
-        for r in res:
-            t = r.table
-            ci = t.conf_int()
-            hc = t.t_quantile * t.stderr_conventional
-            for i, name in enumerate(t.names):
-                if name not in truth or name.endswith("_0"):
-                    continue
-                d = acc.setdefault((r.method, name), {"truth": truth[name], "est": [], "se": [], "sec": [],
-                                                      "cov": [], "covc": []})
-                d["est"].append(t.values[i])
-                d["se"].append(t.stderr[i])
-                d["sec"].append(t.stderr_conventional[i])
-                d["cov"].append(ci[i, 0] <= truth[name] <= ci[i, 1])
-                d["covc"].append(abs(t.values[i] - truth[name]) <= hc[i])
+    for recs in per_flight:
+        for model, name, method, tr, est, se, sec, cov, covc in recs:
+            d = acc.setdefault((model, name, method), {"truth": tr, "est": [], "se": [], "sec": [],
+                                                       "cov": [], "covc": []})
+            d["est"].append(est)
+            d["se"].append(se)
+            d["sec"].append(sec)
+            d["cov"].append(cov)
+            d["covc"].append(covc)
     return acc
 
 
-def table(acc: dict) -> str:
-    """Fixed-width table of :func:`run`'s statistics."""
-    lines = [f"{'method':<6} {'parameter':<12} {'truth':>9} {'mean':>9} {'sd':>9} {'rms se':>9} "
-             f"{'rms conv':>9} {'cover':>6} {'conv':>6}"]
-    for (method, name), d in sorted(acc.items()):
+def rows(study: str, acc: dict) -> list[dict]:
+    """One row per (model, parameter, method) of :func:`run`'s statistics."""
+    out = []
+    for (model, name, method), d in sorted(acc.items()):
         e = np.asarray(d["est"])
-        lines.append(f"{method:<6} {name:<12} {d['truth']:>9.4g} {e.mean():>9.4g} {e.std(ddof=1):>9.3g} "
-                     f"{np.sqrt(np.mean(np.square(d['se']))):>9.3g} {np.sqrt(np.mean(np.square(d['sec']))):>9.3g} "
-                     f"{np.mean(d['cov']):>6.1%} {np.mean(d['covc']):>6.1%}")
-    for method in sorted({m for m, _ in acc}):
-        cov = [np.mean(d["cov"]) for (m, _), d in acc.items() if m == method]
-        covc = [np.mean(d["covc"]) for (m, _), d in acc.items() if m == method]
-        inside = sum(0.90 <= c <= 0.98 for c in cov)
-        lines.append(f"{method}: corrected coverage {min(cov):.1%}..{max(cov):.1%} (mean {np.mean(cov):.1%}), "
-                     f"{inside}/{len(cov)} parameters in 90-98 %; conventional mean {np.mean(covc):.1%}")
+        sd = float(e.std(ddof=1)) if e.size > 1 else float("nan")
+        out.append({"study": study, "model": model, "parameter": name, "method": method, "n": int(e.size),
+                    "truth": d["truth"], "mean": float(e.mean()), "sd": sd,
+                    "se_over_sd": float(np.mean(d["se"]) / sd) if sd > 0 else float("nan"),
+                    "conv_over_sd": float(np.mean(d["sec"]) / sd) if sd > 0 else float("nan"),
+                    "coverage": float(np.mean(d["cov"])), "coverage_conventional": float(np.mean(d["covc"]))})
+    return out
+
+
+def table(all_rows: list[dict]) -> str:
+    """Fixed-width table of :func:`rows` over all studies, then a summary per study and method."""
+    head = (f"{'study':<8} {'model':<5} {'parameter':<10} {'method':<6} {'truth':>9} {'mean':>9} {'sd':>9} "
+            f"{'se/sd':>6} {'cover':>6} {'conv':>6}")
+    lines = [head, "-" * len(head)]
+    for r in all_rows:
+        lines.append(f"{r['study']:<8} {r['model']:<5} {r['parameter']:<10} {r['method']:<6} {r['truth']:>9.4g} "
+                     f"{r['mean']:>9.4g} {r['sd']:>9.3g} {r['se_over_sd']:>6.2f} {r['coverage']:>6.1%} "
+                     f"{r['coverage_conventional']:>6.1%}")
+    lines.append("")
+    for study in dict.fromkeys(r["study"] for r in all_rows):
+        for method in ("ee", "fd"):
+            sel = [r for r in all_rows if r["study"] == study and r["method"] == method]
+            if not sel:
+                continue
+            cov = [r["coverage"] for r in sel]
+            covc = [r["coverage_conventional"] for r in sel]
+            inside = sum(0.90 <= c <= 0.98 for c in cov)
+            lines.append(f"{study} {method}: corrected coverage {min(cov):.1%}..{max(cov):.1%} "
+                         f"(mean {np.mean(cov):.1%}), {inside}/{len(cov)} parameters in 90-98 %; "
+                         f"conventional {min(covc):.1%}..{max(covc):.1%} (mean {np.mean(covc):.1%})")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Command line: ``--runs --study --seed0 --duration --jobs``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200)
-    ap.add_argument("--study", choices=("sim", "exact", "both"), default="both")
-    ap.add_argument("--seed0", type=int, default=10_000)
+    ap.add_argument("--study", choices=STUDIES + ("all",), default="all")
+    ap.add_argument("--seed0", type=int, default=SEED0)
     ap.add_argument("--duration", type=float, default=30.0, help="flight length, s")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes (flights are independent)")
     a = ap.parse_args(argv)
-    for study in (("exact", "sim") if a.study == "both" else (a.study,)):
+    all_rows = []
+    for study in (STUDIES if a.study == "all" else (a.study,)):
         t0 = time.perf_counter()
-        acc = run(study, a.runs, a.seed0, a.duration)
-        print(f"== study {study}: {a.runs} flights of {a.duration:g} s, seeds {a.seed0}..{a.seed0 + a.runs - 1} "
-              f"({time.perf_counter() - t0:.0f} s)")
-        print(table(acc))
-        print()
+        all_rows += rows(study, run(study, a.runs, a.seed0, a.duration, a.jobs))
+        print(f"# study {study}: {a.runs} flights of {a.duration:g} s, seeds {a.seed0}..{a.seed0 + a.runs - 1} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    print(table(all_rows))
 
 
 if __name__ == "__main__":
