@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ...errors import ConfigError
-from .multisine import MultisineDesign, orthogonal_multisine, relative_peak_factor
+from .multisine import MultisineDesign, harmonics_text, orthogonal_multisine, relative_peak_factor
 from .signals import _DEG, _check_positive, doublet, frequency_sweep, three_two_one_one
 from .spec import _KIND_ALIASES, _NOT_ANGLE, InputEvent, _check_channels, axis_of
 
@@ -65,7 +65,7 @@ class InputDesign:
             peak = float(np.max(np.abs(self.signals[a]))) * (1.0 if a in _NOT_ANGLE else 180.0 / math.pi)
             unit = "" if a in _NOT_ANGLE else " deg"
             if self.kind == "multisine":
-                content = f"{f.size} harmonics {f[0]:.3g}-{f[-1]:.3g} Hz: " + ", ".join(f"{x:.3g}" for x in f)
+                content = harmonics_text(f)
             else:
                 content = f"90 % of power in {f[0]:.3g}-{f[2]:.3g} Hz, peak at {f[1]:.3g} Hz"
             lines.append(f"{a}: RPF {self.rpf[a]:.3f}, peak {peak:.3g}{unit}, {content}")

@@ -142,6 +142,11 @@ def _shift_to_zero_crossing(f: np.ndarray, ph: np.ndarray, T: float) -> np.ndarr
     return np.angle(np.exp(1j * (ph + 2 * np.pi * f * x)))
 
 
+def harmonics_text(f: np.ndarray) -> str:
+    """``"n harmonics f_lo-f_hi Hz: f1, f2, ..."`` for an axis' harmonics ``f`` (Hz), for summaries."""
+    return f"{f.size} harmonics {f[0]:.3g}-{f[-1]:.3g} Hz: " + ", ".join(f"{x:.3g}" for x in f)
+
+
 @dataclass(frozen=True)
 class MultisineDesign:
     """An orthogonal multisine design.
@@ -253,10 +258,7 @@ class MultisineDesign:
         lines = []
         for a in self.axes:
             f = self.frequencies_hz[a]
-            lines.append(
-                f"{a}: RPF {self.rpf[a]:.3f}, {f.size} harmonics {f[0]:.3g}-{f[-1]:.3g} Hz: "
-                + ", ".join(f"{x:.3g}" for x in f)
-            )
+            lines.append(f"{a}: RPF {self.rpf[a]:.3f}, " + harmonics_text(f))
         return "\n".join(lines)
 
 
