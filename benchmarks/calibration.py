@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
@@ -118,7 +119,9 @@ def flight_records(study: str, seed: int, duration: float = 30.0) -> list[tuple]
     for r in res:
         t = r.table
         ci = t.conf_int()
-        hc = t.t_quantile * t.stderr_conventional
+        # the conventional interval as a white-residual analysis would give it: t with N − n dof
+        dof_conv = max(int(r.fit.get("n", 0)) - len(t.names), 1)
+        hc = stats.t.ppf(0.5 + 0.5 * t.confidence, dof_conv) * t.stderr_conventional
         for i, name in enumerate(t.names):
             if name not in truth or name.endswith("_0"):
                 continue

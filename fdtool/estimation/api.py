@@ -178,6 +178,14 @@ def fit_equation_error(
         cov = fit.cov_colored * np.outer(k, k)
         se = fit.stderr_colored * k
         dof_eff = int(max(1, np.floor(np.min(neff)) - npar))
+        # A slowly varying regressor leans on a few low-frequency residual ordinates, so
+        # its corrected variance has far fewer degrees of freedom than N_eff suggests
+        # (ols.colored_dof; the calibration of benchmarks/calibration.py needs it): the
+        # t quantile uses the fewest among the regressors' parameters (the biases sit
+        # at zero frequency, about 1 dof, and are trim terms, not derivatives).
+        nreg = len(regs)
+        if nreg and fit.dof_colored is not None and np.all(np.isfinite(fit.dof_colored[:nreg])):
+            dof_eff = int(max(1, min(dof_eff, np.floor(np.min(fit.dof_colored[:nreg])))))
     else:
         cov, se = fit.cov_conventional, fit.stderr_conventional
         dof_eff = fit.dof

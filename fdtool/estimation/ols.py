@@ -13,6 +13,17 @@ ch. 5; SIDPAC ``lesq`` and ``r_colores``).  For the model ``z = X θ + v``:
   Equation-error residuals of real flight data are strongly coloured (model
   structure error, turbulence, smoothed differentiation); the conventional
   standard errors are then too small, typically by a factor of 2 to 4.
+* effective degrees of freedom of each corrected variance (Satterthwaite): the
+  corrected variance of θ̂_i is a weighted sum of residual periodogram ordinates,
+  Σ_f |A_i(f)|² |V̂(f)|² / N with a_i = X (XᵀX)⁻¹ e_i, so it is only as good as
+  the number of independent ordinates it leans on.  A slowly varying regressor
+  (β driven by low-frequency gusts, say) puts its information in a handful of
+  low-frequency bins; its corrected variance then has ~10–20 degrees of freedom
+  even when N − n is in the thousands, and normal (or N − n) quantiles give
+  intervals that cover the truth too rarely (88 % for a 95 % interval in the
+  calibration study of benchmarks/calibration.py).  ``dof_colored`` gives
+  ν_i = (Σ_f w_f)² / Σ_f (w_f² / ν_f) with w_f = |A_i(f)|² Ŝ(f), Ŝ the residual
+  periodogram smoothed over ±5 bins, ν_f = 2 (1 at zero and Nyquist frequency).
 
 Several segments (maneuvers) can be fitted together, each with its own bias;
 the residual autocorrelation is estimated and applied within each segment only
@@ -56,6 +67,10 @@ class OLSFit:
         Correlation matrix of the columns of X (bias columns give NaN rows).
     n, dof : int
         Number of samples and residual degrees of freedom N − n.
+    dof_colored : numpy.ndarray or None
+        Effective (Satterthwaite) degrees of freedom of each parameter's corrected
+        variance, shape ``(n,)`` (see the module docstring); bias columns, whose
+        information sits at zero frequency, get about 1.
     """
 
     theta: np.ndarray
@@ -70,6 +85,7 @@ class OLSFit:
     correlation: np.ndarray
     n: int
     dof: int
+    dof_colored: np.ndarray | None = None
 
     @property
     def stderr_conventional(self) -> np.ndarray:
@@ -135,6 +151,61 @@ def colored_middle(X: np.ndarray, v: np.ndarray, max_lag: int | None = None) -> 
     return 0.5 * (M + M.T)
 
 
+def colored_dof(
+    A: np.ndarray,
+    v: np.ndarray,
+    segments: Sequence[slice] | None = None,
+    half_width: int = 5,
+) -> np.ndarray:
+    """Satterthwaite degrees of freedom of the coloured-residual corrected variances.
+
+    Parameters
+    ----------
+    A : array_like, shape (N, n)
+        ``X (XᵀX)⁻¹``: column i maps the output to θ̂_i (θ̂_i = a_iᵀ z).
+    v : array_like, shape (N,)
+        Residuals (units of the output).
+    segments : sequence of slice, optional
+        Contiguous records (the correction is per record); default one record.
+    half_width : int
+        The residual periodogram is smoothed over ±``half_width`` bins (at most a
+        quarter of a record's bins) to estimate its spectrum.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ν_i = (Σ w)² / Σ (w² / ν_f) with w_f = |A_i(f)|² Ŝ(f) over the
+        independent Fourier frequencies of every record, ν_f = 2 (1 at zero and
+        at the Nyquist frequency): a variance built from few periodogram
+        ordinates is itself uncertain, and its intervals need Student t
+        quantiles with this many degrees of freedom.
+    """
+    A = np.asarray(A, dtype=float)
+    v = np.asarray(v, dtype=float)
+    segs = list(segments) if segments else [slice(0, v.size)]
+    num = np.zeros(A.shape[1])
+    den = np.zeros(A.shape[1])
+    for sl in segs:
+        vs = v[sl]
+        P = np.abs(np.fft.rfft(vs)) ** 2
+        h = int(min(half_width, max(P.size // 4, 0)))
+        if h > 0:
+            # moving average with reflected ends: a local estimate of the residual spectrum
+            S = np.convolve(np.pad(P, h, mode="reflect"), np.ones(2 * h + 1) / (2 * h + 1), mode="valid")
+        else:
+            S = P
+        nu = np.full(P.size, 2.0)
+        nu[0] = 1.0
+        if vs.size % 2 == 0:
+            nu[-1] = 1.0
+        W = np.abs(np.fft.rfft(A[sl], axis=0)) ** 2 * S[:, None]
+        num += W.sum(axis=0)
+        den += (W**2 / nu[:, None]).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den > 0, num**2 / den, np.nan)
+    return out
+
+
 def ols(
     X: np.ndarray,
     z: np.ndarray,
@@ -196,6 +267,7 @@ def ols(
         middle += colored_middle(X[sl], res[sl])
     cov_col = XtX_inv @ middle @ XtX_inv
     cov_col = 0.5 * (cov_col + cov_col.T)
+    dof_col = colored_dof(X @ XtX_inv, res, segs)
     zc = z - z.mean()
     sst = float(zc @ zc)
     r2 = 1.0 - sse / sst if sst > 0 else 1.0
@@ -204,7 +276,7 @@ def ols(
         Xc = X - X.mean(axis=0)
         sd = np.linalg.norm(Xc, axis=0)
         corr = (Xc.T @ Xc) / np.outer(sd, sd)
-    return OLSFit(theta, cov_conv, cov_col, fitted, res, s2, r2, pse, cond, corr, N, dof)
+    return OLSFit(theta, cov_conv, cov_col, fitted, res, s2, r2, pse, cond, corr, N, dof, dof_col)
 
 
 def stack_segments(
