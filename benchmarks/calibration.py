@@ -20,7 +20,9 @@ studies:
   aerodynamics are linear: the body-axis CX = −CD cos α + CL sin α carries
   products ΔCL·Δα whose size, for the few-degree α excursions of a maneuver, is
   comparable with CX's first-order signal, so a linear CX (and, less so, CZ)
-  model has no unambiguous truth (see benchmarks/README.md ``## calibration``).
+  model has no unambiguous truth: noise-free, the CX estimates miss the
+  linearised truth by amounts proportional to the input amplitude (CX_de by
+  +0.113 against 0.116 at these inputs; see benchmarks/README.md ``## calibration``).
 * ``exact``: the small simulator of ``tests/estimation/helpers.py`` (F-4
   derivatives, exactly linear aerodynamics in body axes, both axes) with
   first-order Gauss–Markov noise (correlation time 0.3 s) on the logged
@@ -59,7 +61,7 @@ from fdtool.settings import EstimationSettings  # noqa: E402
 
 #: lateral maneuver of ``sim_lat`` (deg, s)
 SIM_LAT_INPUTS = "da:3211@2,dt=0.6,amp=4;dr:doublet@12,width=1,amp=3"
-#: longitudinal maneuver of ``sim_lon``: α excursions of about 1-2 deg
+#: longitudinal maneuver of ``sim_lon``: α varies by about 8 deg peak to peak over the flight
 SIM_LON_INPUTS = "de:3211@2,dt=0.4,amp=1.5;de:doublet@12,width=0.5,amp=-1.5"
 STUDIES = ("exact", "sim_lat", "sim_lon")
 SEED0 = 10_000
