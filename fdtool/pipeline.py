@@ -481,8 +481,13 @@ def process_flight(
     return out
 
 
-#: samples between updates of the recursive estimate histories (0.25 s at 100 Hz)
+#: samples between updates of the recursive estimate histories (0.25 s at 100 Hz), at least
 HISTORY_UPDATE_EVERY = 25
+#: most updates of one history (a plot shows no more; each update is one small least-squares solve)
+HISTORY_MAX_UPDATES = 150
+#: longest span of a history, s from the first maneuver: on long flights the estimates have long
+#: settled by then, and the cost of every update grows with the record
+HISTORY_MAX_SPAN_S = 300.0
 
 
 def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
@@ -491,7 +496,7 @@ def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[
 
     For each frequency-domain result the recursive Fourier transform is run over
     the span from the first to the last maneuver the fit used (one continuous
-    record), with the same regressors and frequencies,
+    record, at most :data:`HISTORY_MAX_SPAN_S`), with the same regressors and frequencies,
     and the history (:class:`fdtool.estimation.recursive.EstimateHistory`) is put
     in the result's ``extra["history"]``.  A history that cannot be computed is a
     note, never a failed flight (the batch estimates stand on their own).
@@ -518,13 +523,15 @@ def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[
             spec = resolve_models((r.model,), aircraft.extra)[0]
             # one continuous record from the first to the last maneuver of the fit (seed 000 runs the
             # recursion over the whole record): each maneuver adds its information as it comes
-            seg = (min(float(s[0]) for s in r.segments), max(float(s[1]) for s in r.segments))
+            t0 = min(float(s[0]) for s in r.segments)
+            seg = (t0, min(max(float(s[1]) for s in r.segments), t0 + HISTORY_MAX_SPAN_S))
             data = segment_coefficients(flight, aircraft, [seg], es.smoothing)[0]
             X = np.column_stack([regressor_signal(spec, g, data) for g in r.regressors])
             y, ydot = est_api._fd_output(spec, data)
             freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)
             freqs = freqs[(freqs > 0) & (freqs < 0.5 / data.dt)]
-            hist = recursive_fd(X, y, data.dt, freqs, list(r.table.names), update_every=HISTORY_UPDATE_EVERY,
+            every = max(HISTORY_UPDATE_EVERY, int(np.ceil(X.shape[0] / HISTORY_MAX_UPDATES)))
+            hist = recursive_fd(X, y, data.dt, freqs, list(r.table.names), update_every=every,
                                 y_dot_of=ydot, model=r.model, units=list(r.table.units), confidence=es.confidence,
                                 cov_type=es.cov_type, t0=float(data.time[0]))
             out.append(dataclasses.replace(r, extra={**dict(r.extra), "history": hist,
