@@ -105,8 +105,10 @@ def fit_equation_error(
         ``stepwise`` (choose the regressors among the model's by stepwise regression).
         With ``cov_type = "colored"`` the corrected standard error is never reported
         below the conventional one, carries the small-sample factor
-        sqrt(N_eff/(N_eff − n)) with N_eff = N (σ_conv/σ_col)², and ``table.dof`` is the
-        effective degrees of freedom min(N_eff) − n that the t intervals use.
+        sqrt(N_eff/(N_eff − n)) with N_eff = N (σ_conv/σ_col)², and ``table.dof``, the
+        degrees of freedom the t intervals use, is the smaller of min(N_eff) − n and
+        the fewest Satterthwaite degrees of freedom of the regressors' corrected
+        variances (:func:`fdtool.estimation.ols.colored_dof`).
 
     Returns
     -------
