@@ -203,6 +203,10 @@ class EstimationSettings:
     smoothing : str
         Differentiation for angular accelerations: ``fourier`` (global Fourier
         smoothing, default) or ``savgol``.
+    smooth_regressors : bool
+        Smooth the measured states that enter as regressors (α, β, V, p, q, r) over
+        each segment before the fit (SIDPAC practice): least squares takes regressors
+        as exact, and their measurement noise would bias the estimates.
     """
 
     methods: tuple[str, ...] = ("ee", "fd")
@@ -214,6 +218,7 @@ class EstimationSettings:
     models: tuple[str, ...] = ()
     stepwise: bool = False
     smoothing: str = "fourier"
+    smooth_regressors: bool = True
 
 
 @dataclass(frozen=True)

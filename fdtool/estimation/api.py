@@ -389,7 +389,8 @@ def estimate(
                               "find some")
     for s in segments:
         segment_range(s)
-    datas = segment_coefficients(flight, aircraft, segments, settings.smoothing)
+    datas = segment_coefficients(flight, aircraft, segments, settings.smoothing,
+                                 smooth_regressors=settings.smooth_regressors)
     seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
     axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]
     where = aircraft.path or f"aircraft config {aircraft.name!r}"

@@ -267,6 +267,7 @@ def compute_coefficients(
     t_range: tuple[float, float] | None = None,
     smoothing: str = "fourier",
     lever_arms: bool = True,
+    smooth_regressors: bool = True,
 ) -> CoefficientData:
     """Aerodynamic coefficients and regressor signals over one time range.
 
@@ -289,6 +290,15 @@ def compute_coefficients(
         the flight's history shows that the compatibility stage already did.  A vane
         ahead of the CG sees α − q x/V and β + r x/V: left uncorrected, the rate
         derivatives (Cm_q, CZ_q, Cn_r, CY_r...) absorb those terms.
+    smooth_regressors : bool
+        Smooth the measured states that enter as regressors (α, β, V and the rates of
+        p̂, q̂, r̂) over the segment by ``smoothing`` before the fit, as SIDPAC does
+        before equation error.  Least squares treats regressors as exact: measurement
+        noise on them biases the estimates (errors in variables — on the F-4 sample
+        flight at 5 % noise, CY_r by +0.4 and CY_β by 3 %), which smoothing removes.
+        The outputs (coefficients from accelerometers and angular accelerations) are
+        left as measured, so their residual colour is still what the coloured-residual
+        covariance sees.  Control deflections are not smoothed.
 
     Returns
     -------
@@ -338,6 +348,12 @@ def compute_coefficients(
     if "qbar" not in sig and "rho" in sig and "V" in sig:
         sig["qbar"] = 0.5 * sig["rho"] * sig["V"] ** 2
         src["qbar"] = "rho*V^2/2"
+    # regressor copies of the measured states (the moments and forces keep the raw rates)
+    reg = {k: sig[k] for k in SMOOTHED_REGRESSORS if k in sig}
+    if smooth_regressors and reg:
+        reg = _smooth_states(reg, dt, smoothing)
+        for k in reg:
+            src[k + " (regressor)"] = f"smoothed ({smoothing})"
     S, b, c = aircraft.wing_area_m2, aircraft.span_m, aircraft.chord_m
     have_rates = all(k in sig for k in ("p", "q", "r"))
     if have_rates:
@@ -354,11 +370,14 @@ def compute_coefficients(
         for i, k in enumerate(("pdot", "qdot", "rdot")):
             sig[k] = omega_dot[:, i]
         if "V" in sig:
-            sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(sig["p"], sig["q"], sig["r"], sig["V"], b, c)
+            sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(reg["p"], reg["q"], reg["r"], reg["V"], b, c)
     for k in ("alpha", "beta", "V", "u"):
         if k in sig:
             sig[k + "dot"] = smoothed_derivative(sig[k], dt, smoothing)
             src[k + "dot"] = f"differentiated ({smoothing})"
+    # the moment and force equations above used the states as measured; from here on the
+    # states are regressors
+    sig.update(reg)
     if "alphadot" in sig and "V" in sig:
         sig["alphadothat"] = sig["alphadot"] * c / (2 * sig["V"])  # α̇ c̄ / 2V, the Cm_alphadot regressor
     if "qbar" in sig:
@@ -399,12 +418,27 @@ def compute_coefficients(
     return CoefficientData(t, dt, sig, seg, src)
 
 
+#: measured states that enter the models as regressors (smoothed unless told otherwise)
+SMOOTHED_REGRESSORS = ("alpha", "beta", "V", "u", "p", "q", "r")
+
+
+def _smooth_states(reg: dict[str, np.ndarray], dt: float, method: str) -> dict[str, np.ndarray]:
+    """Smooth each state over the segment with the DSP stage's smoother (noise from the data)."""
+    from ..dsp.smoothing import smooth
+
+    out = {}
+    for k, v in reg.items():
+        out[k] = np.asarray(smooth(v, dt, method=method)[0], dtype=float) if v.size >= 16 else v
+    return out
+
+
 def segment_coefficients(
     flight: FlightData,
     aircraft: AircraftConfig,
     segments: Sequence[Any],
     smoothing: str = "fourier",
     lever_arms: bool = True,
+    smooth_regressors: bool = True,
 ) -> list[CoefficientData]:
     """:func:`compute_coefficients` for each segment.
 
@@ -413,7 +447,7 @@ def segment_coefficients(
     segments : sequence
         :class:`fdtool.maneuvers.Segment` objects or ``(t_start, t_end)`` pairs, s.
     """
-    return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, lever_arms)
+    return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, lever_arms, smooth_regressors)
             for s in segments]
 
 

@@ -22,12 +22,38 @@ def _by(results, model, method="ee"):
 
 
 def test_noise_free_machine_precision() -> None:
+    # the least squares itself: regressors as logged (no smoothing)
     fl, ac, th = simulate(0, duration=15.0)
-    res = estimate(fl, ac, [(0.0, 15.0)], EE)
+    res = estimate(fl, ac, [(0.0, 15.0)], EstimationSettings(methods=("ee",), smooth_regressors=False))
     assert [r.model for r in res] == ["CZ", "CX", "Cm", "CY", "Cl", "Cn"]
     for r in res:
         for n, v in zip(r.table.names, r.table.values):
             assert v == pytest.approx(th[n], abs=1e-11), n
+    # smoothing the regressors (the default) costs nothing measurable on clean data
+    for r in estimate(fl, ac, [(0.0, 15.0)], EE):
+        for n, v in zip(r.table.names, r.table.values):
+            assert v == pytest.approx(th[n], rel=1e-4, abs=1e-5), n
+
+
+def test_smoothed_regressors_remove_the_errors_in_variables_bias() -> None:
+    """Noise on β, p, r biases equation error (least squares takes regressors as exact)."""
+    from fdtool import load_aircraft
+    from fdtool.sim.sensors import SensorSpec
+    from fdtool.sim.simulate import simulate_flight
+
+    ac = load_aircraft("f4").replace(sensors={})
+    inputs = "da:doublet@3,width=1,amp=1.5;dr:doublet@12,width=1,amp=1.5;da:doublet@21,width=0.8,amp=1.5"
+    z = {True: [], False: []}
+    for seed in range(6):
+        res = simulate_flight("f4", inputs, 30.0, dt=0.02, noise=SensorSpec(noise_level=0.05, lever_arms=False),
+                              seed=200 + seed, fidelity="linear")
+        truth = res.truth["derivatives"]
+        for smooth in (True, False):
+            st = EstimationSettings(methods=("ee",), smooth_regressors=smooth)
+            r = _by(estimate(res.flight, ac, [(2.0, 30.0)], st), "Cl")
+            z[smooth].append((r.table.value("Cl_beta") - truth["Cl_beta"]) / r.table.se("Cl_beta"))
+    assert np.mean(z[False]) > 1.5        # unsmoothed: biased by several σ
+    assert abs(np.mean(z[True])) < 1.0    # smoothed: the bias is gone
 
 
 def test_truth_within_4_sigma_with_colored_noise() -> None:
@@ -125,7 +151,8 @@ def test_state_space_rows() -> None:
     fl, ac, _ = simulate(10, duration=15.0, axes="longitudinal")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = estimate(fl, ac, [(0.0, 15.0)], EstimationSettings(methods=("ee",), models=("q_dot",)))[0]
+        r = estimate(fl, ac, [(0.0, 15.0)], EstimationSettings(methods=("ee",), models=("q_dot",),
+                                                               smooth_regressors=False))[0]
     # noise-free: M_alpha = qbar S c Cm_alpha / Iyy
     from .helpers import QBAR0, TRUTH
     k = QBAR0 * ac.wing_area_m2 * ac.chord_m / ac.Iyy_kgm2

@@ -7,9 +7,14 @@ import pytest
 
 from fdtool.aircraft import Sensor
 from fdtool.errors import EstimationError
-from fdtool.estimation.coefficients import (aero_moments, compute_coefficients, force_coefficients,
-                                            nondimensional_rates)
+from functools import partial
+
+from fdtool.estimation.coefficients import aero_moments, force_coefficients, nondimensional_rates
+from fdtool.estimation.coefficients import compute_coefficients as _compute_coefficients
 from fdtool.flight import Channel, FlightData
+
+# these tests check the coefficient formulas to machine precision: regressors as logged
+compute_coefficients = partial(_compute_coefficients, smooth_regressors=False)
 
 from .helpers import F4, simulate
 
