@@ -276,6 +276,28 @@ def merge_ranges(segments: Sequence[Any]) -> list[tuple[float, float]]:
     return out
 
 
+_RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
+
+
+def compat_segments(segments: Sequence[Any], max_segments: int) -> list[Any]:
+    """The maneuvers the compatibility fit uses: at most ``max_segments`` (0 = all).
+
+    The best rated first (then the higher signal-to-noise ratio), returned in time
+    order; ties keep the earlier maneuver, so the choice is reproducible.
+    """
+    segs = list(segments)
+    if max_segments <= 0 or len(segs) <= max_segments:
+        return segs
+
+    def key(i_s: tuple[int, Any]) -> tuple[int, float, int]:
+        i, s = i_s
+        snr = float(getattr(s, "snr", 0.0) or 0.0)
+        return (_RATING_ORDER.get(getattr(s, "rating", "usable"), 1), -snr, i)
+
+    best = sorted(enumerate(segs), key=key)[:max_segments]
+    return [s for _, s in sorted(best, key=lambda i_s: i_s[0])]
+
+
 def implausible_corrections(compat: Any) -> list[str]:
     """Estimated scale factors of a compatibility result outside :data:`SCALE_PLAUSIBLE` ("alpha_scale = 0.33")."""
     tab = getattr(compat, "table", None)
@@ -418,7 +440,11 @@ def process_flight(
         compat = None
         if settings.compat.enabled:
             reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
-            compat = timed("compat", reconstruct, flight, ac, settings.compat, segments=merge_ranges(usable))
+            fit_on = compat_segments(usable, settings.compat.max_segments)
+            if len(fit_on) < len(usable):
+                collected.append(f"compat: fitted on the {len(fit_on)} best of {len(usable)} usable maneuvers "
+                                 f"(compat.max_segments)")
+            compat = timed("compat", reconstruct, flight, ac, settings.compat, segments=merge_ranges(fit_on))
             collected.extend(_prefixed("compat", w) for w in getattr(compat, "warnings", ()))
             implausible = implausible_corrections(compat)
             if implausible:

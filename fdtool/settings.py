@@ -83,6 +83,12 @@ class CompatSettings:
     cov_type : str
         Standard error used for intervals: ``colored`` (coloured-residual corrected,
         default) or ``conventional`` (Cramér–Rao bound).
+    max_segments : int
+        The pipeline fits the kinematics on at most this many maneuvers (the best
+        rated, in time order; 0 = all).  Instrument errors are constant over a flight,
+        every maneuver adds its own initial states to the fit, and the cost grows
+        faster than the data: on a one-hour flight with a maneuver a minute, all 60
+        took 540 s.
     """
 
     enabled: bool = True
@@ -94,6 +100,7 @@ class CompatSettings:
     delays: bool = False
     confidence: float = 0.95
     cov_type: str = "colored"
+    max_segments: int = 12
 
 
 @dataclass(frozen=True)

@@ -130,7 +130,9 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
     from ..plotting.timeline import plot_timeline
 
     figs: list[ReportFigure] = []
-    truth_d = dict((truth or {}).get("derivatives", {}) or {})
+    from .truth import comparable_truth
+
+    truth_d = comparable_truth(truth, (n for r in outcome.results for n in r.table.names))
 
     def add(name: str, title: str, caption: str, section: str, make: Callable[[], Any]) -> None:
         try:

@@ -87,8 +87,10 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
     """Everything ``report.html`` shows, as plain values."""
     from .tables import jsonable, maneuvers_frame
 
-    truth_d = dict((truth or {}).get("derivatives", {}) or {})
+    from .truth import comparable_truth
+
     results = list(outcome.results)
+    truth_d = comparable_truth(truth, (n for r in results for n in r.table.names))
     models: list[dict[str, Any]] = []
     for r in results:
         models.append({

@@ -116,3 +116,15 @@ def test_batch_duplicate_flight_ids_is_usage_error(tmp_path: Path, cfg: Path):
     a2 = _csv(tmp_path / "a" / "x.csv")
     with pytest.raises(ConfigError, match="both write results"):
         run_batch([a1, a2], cfg, out_dir=tmp_path / "o", campaign=False)
+
+
+def test_compat_uses_the_best_maneuvers_in_time_order():
+    from types import SimpleNamespace as S
+
+    from fdtool.pipeline import compat_segments
+
+    segs = [S(t_start=float(i), rating=r, snr=snr) for i, (r, snr) in
+            enumerate([("usable", 50), ("good", 12), ("good", 30), ("usable", 8), ("good", 12)])]
+    picked = compat_segments(segs, 3)
+    assert [s.t_start for s in picked] == [1.0, 2.0, 4.0]   # the three good ones, in time order
+    assert compat_segments(segs, 0) == segs and compat_segments(segs, 9) == segs

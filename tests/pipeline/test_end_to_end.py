@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from fdtool.report import FLIGHT_FILES
+from fdtool.report.truth import comparable_truth
 
 #: regressors whose derivatives the sample truth files hold (nondimensional, fdtool names)
 _NONDIM = re.compile(r"^(CX|CY|CZ|CL|CD|Cl|Cm|Cn)_(alpha|beta|p|q|r|de|da|dr|de_left|de_right|u|alphadot)$")
@@ -41,20 +42,6 @@ def _poorly_determined(d: Path) -> set[str]:
     warnings = json.loads((d / "outcome.json").read_text())["warnings"]
     return {m for w in warnings for m in re.findall(r"\b([A-Z][A-Za-z]*_[A-Za-z_]+)\b", w)
             if re.search(r"poorly determined|collinear|not determined|no content", w)}
-
-
-def _effective_truth(true: dict, model_params: set[str]) -> dict:
-    """Truth as the fitted model sees it: without an α̇ regressor, X_q estimates X_q + X_α̇.
-
-    In the short period α̇ ≈ q (nondimensionalised alike, c̄/2V), so the two effects
-    cannot be told apart by a model without α̇ and the estimate is their sum.
-    """
-    eff = dict(true)
-    for coef in ("CX", "CZ", "CL", "CD", "Cm"):
-        ad = true.get(f"{coef}_alphadot")
-        if ad and f"{coef}_q" in eff and f"{coef}_alphadot" not in model_params:
-            eff[f"{coef}_q"] = float(eff[f"{coef}_q"]) + float(ad)
-    return eff
 
 
 #: known disagreements beyond 4σ on the bundled sample flights, by flight: parameter -> reason.
@@ -97,7 +84,7 @@ def test_estimates_agree_with_truth(identified, fid):
         pytest.skip("mid-flight failure: the truth's pre-failure derivatives do not describe the whole flight, "
                     "and the default models do not split de_left/de_right (see the estimation tests)")
     tab = pd.read_csv(d / "derivatives.csv")
-    true = _effective_truth(truth.get("derivatives", {}), set(tab["parameter"]))
+    true = comparable_truth(truth, tab["parameter"])
     poor = _poorly_determined(d)
     known = KNOWN.get(fid, {})
     checked, inside, bad = 0, 0, []
