@@ -18,6 +18,7 @@ from .errors import (
     FdtoolWarning,
     IdentifiabilityWarning,
     MappingError,
+    OutputExistsError,
     ReaderError,
 )
 from .flight import Channel, FlightData, ProcessingStep
@@ -59,6 +60,6 @@ def detect_maneuvers(flight: "FlightData", aircraft: "AircraftConfig | None" = N
 __all__ = [
     "AircraftConfig", "Sensor", "load_aircraft", "CANONICAL", "ChannelMap", "ChannelSpec", "apply_mapping",
     "ConfigError", "ConvergenceWarning", "DataQualityWarning", "EstimationError", "FdtoolError", "FdtoolWarning",
-    "IdentifiabilityWarning", "MappingError", "ReaderError", "Channel", "FlightData", "ProcessingStep",
+    "IdentifiabilityWarning", "MappingError", "OutputExistsError", "ReaderError", "Channel", "FlightData", "ProcessingStep",
     "Settings", "read", "identify", "detect_maneuvers", "__version__",
 ]

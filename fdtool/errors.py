@@ -30,6 +30,10 @@ class EstimationError(FdtoolError):
     """An estimation cannot be carried out (no data, singular problem, no usable maneuver)."""
 
 
+class OutputExistsError(FdtoolError):
+    """An output (file or results folder) exists and ``--overwrite`` was not given."""
+
+
 class FdtoolWarning(UserWarning):
     """Base class of fdtool's warnings."""
 

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
-from .errors import ConfigError, EstimationError, FdtoolError, MappingError, ReaderError
+from .errors import ConfigError, EstimationError, FdtoolError, MappingError, OutputExistsError, ReaderError
 from .settings import Settings
 from .version import __version__
 
@@ -48,10 +48,6 @@ ProgressFn = Callable[[str], None]
 
 class PipelineError(FdtoolError):
     """A pipeline stage is unavailable or failed for a flight."""
-
-
-class OutputExistsError(FdtoolError):
-    """The results folder of a flight exists and ``--overwrite`` was not given."""
 
 
 #: errors that mean "this input or this command line cannot be used" (exit status 2

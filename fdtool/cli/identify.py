@@ -19,18 +19,15 @@ from ..errors import ConfigError
 
 
 def parse_segments(values: Sequence[str]) -> tuple[tuple[float, float], ...]:
-    """``START:END`` strings (s from the flight start) to pairs; errors name the bad value."""
-    out = []
-    for v in values:
-        a, sep, b = v.partition(":")
-        try:
-            t0, t1 = float(a), float(b)
-        except ValueError:
-            raise click.BadParameter(f"{v!r} is not START:END in seconds (e.g. 12.5:30)", param_hint="--segment")
-        if not sep or not t1 > t0:
-            raise click.BadParameter(f"{v!r}: END must be after START", param_hint="--segment")
-        out.append((t0, t1))
-    return tuple(out)
+    """``START:END`` strings (s from the flight start) to pairs (:func:`fdtool.cli.options.parse_segment`);
+    a bad value is a ``--segment`` usage error."""
+    from ..errors import ConfigError
+    from .options import parse_segments as _parse
+
+    try:
+        return _parse(values)
+    except ConfigError as e:
+        raise click.BadParameter(str(e), param_hint="--segment") from None
 
 
 def parse_sets(values: Sequence[str]) -> dict[str, Any]:

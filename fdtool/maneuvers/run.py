@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import FdtoolError, MappingError
+from ..errors import FdtoolError, MappingError, OutputExistsError
 from ..flight import FlightData
 from ..settings import ResampleSettings, Settings
 from ..version import __version__
@@ -21,10 +21,6 @@ CSV_COLUMNS = ("t_start", "t_end", "axis", "kind", "rating", "controls", "snr", 
                "dominant_freq_hz", "condition_number", "band_fraction")
 
 OUTPUT_FILES = ("maneuvers.csv", "maneuvers.json", "timeline.png")
-
-
-class OutputExistsError(FdtoolError):
-    """An output file exists and ``overwrite`` was not asked for."""
 
 
 @dataclass(frozen=True)
