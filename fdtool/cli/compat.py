@@ -5,15 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import FdtoolError
-
-
-class _InputError(click.ClickException):
-    """An FdtoolError shown as one line with exit status 2 (also under click's own runner)."""
-
-    exit_code = 2
-
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
-        click.echo(f"fdtool: error: {self.message}", err=True)
+from .options import InputError
 
 
 @click.command("compat")
@@ -50,6 +42,6 @@ def compat_cmd(ctx: click.Context, log: str, aircraft: str, out_dir: str, segmen
     except FdtoolError as e:
         if (ctx.obj or {}).get("debug"):
             raise
-        raise _InputError(str(e)) from None
+        raise InputError(str(e)) from None
     click.echo(res.summary())
     click.echo(f"wrote {out_dir}/compat.json, compat.csv" + ("" if no_figures else " and plots"))

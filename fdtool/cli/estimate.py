@@ -5,16 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import FdtoolError
-from .options import segment_option
-
-
-class _InputError(click.ClickException):
-    """An FdtoolError shown as one line with exit status 2 (also under click's own runner)."""
-
-    exit_code = 2
-
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
-        click.echo(f"fdtool: error: {self.message}", err=True)
+from .options import InputError, segment_option
 
 
 @click.command("estimate")
@@ -52,6 +43,6 @@ def estimate_cmd(ctx: click.Context, log: str, aircraft: str, method: str | None
     except FdtoolError as e:
         if (ctx.obj or {}).get("debug"):
             raise
-        raise _InputError(str(e)) from None
+        raise InputError(str(e)) from None
     click.echo(run.summary())
     click.echo(f"wrote {out_dir}/derivatives.csv, derivatives.json" + ("" if no_figures else " and plots"))

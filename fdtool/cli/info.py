@@ -7,15 +7,7 @@ import json
 import click
 
 from ..errors import FdtoolError
-
-
-class _InputError(click.ClickException):
-    """An FdtoolError shown as one line with exit status 2 (also under click's own runner)."""
-
-    exit_code = 2
-
-    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
-        click.echo(f"fdtool: error: {self.message}", err=True)
+from .options import InputError
 
 
 @click.command("info")
@@ -37,5 +29,5 @@ def info(ctx: click.Context, logs: tuple[str, ...], aircraft: str | None, as_jso
     except FdtoolError as e:
         if (ctx.obj or {}).get("debug"):
             raise
-        raise _InputError(str(e)) from None
+        raise InputError(str(e)) from None
     click.echo(json.dumps(d, indent=None if as_json else 2, default=str) if as_json else format_text(d))

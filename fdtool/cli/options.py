@@ -1,4 +1,4 @@
-"""Reusable command-line options: ``--segment START:END`` (repeatable).
+"""Reusable command-line pieces: ``--segment START:END`` (repeatable) and :class:`InputError`.
 
 Every command that uses maneuvers (``maneuvers``, ``estimate``, ``compat``,
 ``identify``) takes manual segments the same way::
@@ -63,3 +63,12 @@ def segment_option(f: Callable[..., Any]) -> Callable[..., Any]:
         "--segment", "segment", multiple=True, metavar="START:END", callback=_callback,
         help="Maneuver time range, s from the flight start (repeatable); replaces detection.",
     )(f)
+
+
+class InputError(click.ClickException):
+    """An FdtoolError shown as one line with exit status 2 (also under click's own runner)."""
+
+    exit_code = 2
+
+    def show(self, file=None) -> None:  # noqa: ANN001 - click's signature
+        click.echo(f"fdtool: error: {self.message}", err=True)
