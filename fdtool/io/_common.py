@@ -11,10 +11,11 @@ Integer clocks are subtracted in integer arithmetic first: epoch nanoseconds
 from __future__ import annotations
 
 import hashlib
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -270,3 +271,11 @@ class stdout_to_stderr:
             os.dup2(self._saved_fd, 1)
             os.close(self._saved_fd)
         sys.stdout = self._saved_sys
+
+
+def unit_from_rules(field: str, rules: Sequence[tuple[re.Pattern[str], str]]) -> str:
+    """The unit of the first ``(pattern, unit)`` rule whose pattern matches ``field``; ``""`` if none."""
+    for pat, unit in rules:
+        if pat.search(field):
+            return unit
+    return ""

@@ -60,7 +60,7 @@ import numpy as np
 
 from ..errors import DataQualityWarning, ReaderError
 from ..flight import FlightData
-from ._common import EPOCH_NS_MIN, RawChannel, build_flight, check_time, require_file, sha256_file
+from ._common import EPOCH_NS_MIN, RawChannel, build_flight, check_time, require_file, sha256_file, unit_from_rules
 from .mcap_collect import _collect_indexed, _collect_library
 from .mcap_decode import _channel_columns
 from .mcap_records import MAGIC, _check_file_crcs, _Source, _summary
@@ -91,10 +91,7 @@ ROS_UNITS = (
 
 def ros_unit(field: str) -> str:
     """SI unit of a standard ROS message field (REP 103), ``""`` when not known."""
-    for pat, unit in ROS_UNITS:
-        if pat.search(field):
-            return unit
-    return ""
+    return unit_from_rules(field, ROS_UNITS)
 
 
 def _stamp_ns(cols: dict[str, np.ndarray]) -> tuple[np.ndarray, tuple[str, str]] | None:

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..errors import ReaderError
 from ..flight import FlightData
-from ._common import RawChannel, build_flight, check_time, lazy_import, require_file, sha256_file, stdout_to_stderr
+from ._common import (RawChannel, build_flight, check_time, lazy_import, require_file, sha256_file, stdout_to_stderr,
+                      unit_from_rules)
 
 MAGIC = b"ULog\x01\x12\x35"
 
@@ -43,10 +44,7 @@ _UNIT_RULES = (
 
 def px4_unit(field: str) -> str:
     """Unit of a PX4 message field from its name (``""`` when the name says nothing)."""
-    for pat, unit in _UNIT_RULES:
-        if pat.search(field):
-            return unit
-    return ""
+    return unit_from_rules(field, _UNIT_RULES)
 
 
 def read_ulog(path: str | Path, topics: Iterable[str] | None = None) -> FlightData:
