@@ -506,7 +506,7 @@ def process_flight(
 #: samples between updates of the recursive estimate histories (0.25 s at 100 Hz), at least
 HISTORY_UPDATE_EVERY = 25
 #: most updates of one history (a plot shows no more; each update is one small least-squares solve)
-HISTORY_MAX_UPDATES = 150
+HISTORY_MAX_UPDATES = 80
 #: longest span of a history, s from the first maneuver: on long flights the estimates have long
 #: settled by then, and the cost of every update grows with the record
 HISTORY_MAX_SPAN_S = 300.0

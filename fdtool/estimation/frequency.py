@@ -148,27 +148,51 @@ def _stacked(Z: np.ndarray) -> np.ndarray:
     return np.concatenate([Z.real, Z.imag], axis=0)
 
 
-def _smooth_spectrum(raw: np.ndarray, f: np.ndarray, half_width_hz: float) -> np.ndarray:
-    """Moving average of ``raw`` over frequencies within ±half_width (any spacing)."""
+def _smoothing_weights(f: np.ndarray, half_width_hz: float) -> np.ndarray:
+    """Row-normalised weights of a moving average over frequencies within ±half_width (any spacing)."""
     w = (np.abs(f[:, None] - f[None, :]) <= half_width_hz + 1e-12).astype(float)
-    return (w @ raw) / w.sum(axis=1)
+    return w / w.sum(axis=1)[:, None]
 
 
-def _sigma_blocks(S: np.ndarray, segs: Sequence[_SegmentFT], omega: np.ndarray) -> list[np.ndarray]:
+def _dirichlet_matrices(omega: np.ndarray, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``D(ω_k − ω_l)`` and ``D(ω_k + ω_l)`` (M × M complex) for a segment of ``n`` samples.
+
+    On a uniform frequency grid (the default) ``ω_k − ω_l`` and ``ω_k + ω_l`` take
+    only 2M − 1 values each, so the kernel is evaluated on those and indexed
+    (Toeplitz and Hankel matrices); any other grid is evaluated element by element.
+    """
+    m = omega.size
+    step = np.diff(omega)
+    if m > 2 and np.allclose(step, step[0], rtol=1e-9, atol=0.0):
+        k = np.arange(m)
+        lags = np.arange(-(m - 1), m) * step[0]
+        d_diff = _omega_dirichlet(lags, n, dt)[k[:, None] - k[None, :] + m - 1]
+        d_sum = _omega_dirichlet(2 * omega[0] + np.arange(2 * m - 1) * step[0], n, dt)[k[:, None] + k[None, :]]
+        return d_diff, d_sum
+    return (_omega_dirichlet(omega[:, None] - omega[None, :], n, dt),
+            _omega_dirichlet(omega[:, None] + omega[None, :], n, dt))
+
+
+def _sigma_blocks(S: np.ndarray, kernels: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
     """Covariance (2M × 2M, ``[Re; Im]``) of each segment's transformed equation error.
 
     For a stationary error of two-sided spectrum ``S`` (``[y]²·s``),
-    ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)``.
+    ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)``;
+    ``kernels`` holds each segment's two ``D`` matrices (:func:`_dirichlet_matrices`),
+    which do not depend on ``S`` and are computed once per fit.
     """
     sq = np.sqrt(np.outer(S, S))
+    m = S.size
     out = []
-    for s in segs:
-        C = sq * _omega_dirichlet(omega[:, None] - omega[None, :], s.n, s.dt)
-        Pm = sq * _omega_dirichlet(omega[:, None] + omega[None, :], s.n, s.dt)
-        Raa = 0.5 * (C + Pm).real
-        Rbb = 0.5 * (C - Pm).real
-        Rab = 0.5 * (Pm - C).imag
-        out.append(np.block([[Raa, Rab], [Rab.T, Rbb]]))
+    for d_diff, d_sum in kernels:
+        C = sq * d_diff
+        Pm = sq * d_sum
+        R = np.empty((2 * m, 2 * m))
+        R[:m, :m] = 0.5 * (C + Pm).real
+        R[m:, m:] = 0.5 * (C - Pm).real
+        R[:m, m:] = 0.5 * (Pm - C).imag
+        R[m:, :m] = R[:m, m:].T
+        out.append(R)
     return out
 
 
@@ -222,24 +246,32 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
     E = e_c.reshape(len(segs), m)
     half = 3.0 / float(np.mean(T))
     raw = np.sum(np.abs(E) ** 2, axis=0) / np.sum(T)  # pooled |E|²/T
-    raw_s = np.maximum(_smooth_spectrum(raw, freqs_hz, half), 1e-300)
+    smooth = _smoothing_weights(freqs_hz, half)
+    raw_s = np.maximum(smooth @ raw, 1e-300)
     A_seg = [_stacked(A_c[i * m:(i + 1) * m]) for i in range(len(segs))]
     # The fit absorbs residual power where the regressors have it (low
     # frequencies, where the information is): |ê|² underestimates S there.  Choose
     # S so that the *expected* smoothed residual spectrum E|ê_k|² = diag(R Σ(S) R)
     # matches the observed one (a local leverage correction; a few fixed-point steps).
     S = raw_s.copy()
+    # segments of equal length share their kernels (one evaluation per distinct length)
+    by_len: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+    for s in segs:
+        if (s.n, s.dt) not in by_len:
+            by_len[(s.n, s.dt)] = _dirichlet_matrices(omega, s.n, s.dt)
+    kernels = [by_len[(s.n, s.dt)] for s in segs]
+    AGs = [Ai @ G_inv for Ai in A_seg]
     for _ in range(4):
-        sigs = _sigma_blocks(S, segs, omega)
-        AtSA = sum(Ai.T @ (Sig @ Ai) for Ai, Sig in zip(A_seg, sigs))
+        sigs = _sigma_blocks(S, kernels)
+        SAs = [Sig @ Ai for Ai, Sig in zip(A_seg, sigs)]
+        AtSA = sum(Ai.T @ SA for Ai, SA in zip(A_seg, SAs))
         expected = np.zeros(m)
-        for Ai, Sig in zip(A_seg, sigs):
-            AG = Ai @ G_inv
-            d = np.diag(Sig) - 2.0 * np.sum(AG * (Sig @ Ai), axis=1) + np.sum((AG @ AtSA) * AG, axis=1)
+        for Ai, AG, Sig, SA in zip(A_seg, AGs, sigs, SAs):
+            d = np.diag(Sig) - 2.0 * np.sum(AG * SA, axis=1) + np.sum((AG @ AtSA) * AG, axis=1)
             expected += d[:m] + d[m:]
         expected /= np.sum(T)
-        S = S * raw_s / np.maximum(_smooth_spectrum(expected, freqs_hz, half), 1e-300)
-    sigs = _sigma_blocks(S, segs, omega)
+        S = S * raw_s / np.maximum(smooth @ expected, 1e-300)
+    sigs = _sigma_blocks(S, kernels)
     AtSA = np.zeros((P, P))
     AtSSA = np.zeros((P, P))
     tr_S = 0.0

@@ -7,6 +7,7 @@ kept; ``stderr`` is the one the intervals use (``cov_type``).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
@@ -18,6 +19,18 @@ TABLE_COLUMNS = (
     "model", "parameter", "value", "stderr", "stderr_conventional", "ci_low", "ci_high",
     "confidence", "method", "unit",
 )
+
+
+_BIAS = re.compile(r"_0(_s\d+)?$")
+
+
+def is_bias_parameter(name: str) -> bool:
+    """True for a model's bias term (``CZ_0``) or a per-maneuver bias (``CZ_0_s3``).
+
+    Biases absorb the trim value of each maneuver; they are nuisance parameters,
+    not derivatives, so figures and summaries leave them out (the tables keep them).
+    """
+    return _BIAS.search(name) is not None
 
 
 def _ro(a: Any, ndim: int) -> np.ndarray:

@@ -17,7 +17,7 @@ __all__ = ["plot_fd_fit", "plot_estimate_history"]
 def _two_axes(ax: Any, title: str) -> tuple[Figure, list[Any]]:
     if ax is None:
         fig, axs = plt.subplots(2, 1, sharex=True, figsize=(8.0, 5.5))
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize="medium")
         return fig, list(axs)
     axs = list(ax) if isinstance(ax, (list, tuple, np.ndarray)) else [ax]
     if len(axs) < 2:
@@ -25,7 +25,11 @@ def _two_axes(ax: Any, title: str) -> tuple[Figure, list[Any]]:
     return axs[0].figure, axs[:2]
 
 
-def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None) -> Figure:
+#: most maneuvers one frequency-domain fit figure shows (the worst-fitted ones)
+MAX_SEGMENTS_SHOWN = 4
+
+
+def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None, max_segments: int = MAX_SEGMENTS_SHOWN) -> Figure:
     """Magnitude and phase of the measured and modelled output transforms.
 
     Parameters
@@ -36,32 +40,45 @@ def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None) -> Figure:
         (``extra["segment_index"]``).
     ax : pair of matplotlib Axes, optional
         Magnitude and phase axes; a new figure when omitted.
+    max_segments : int
+        Most segments drawn: the worst-fitted ones (largest residual RMS), in
+        time order; the title says how many of how many are shown.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    from .estimation import worst_segments
+
     if result.frequency_hz is None or result.measured is None or result.modelled is None:
         raise ValueError(f"plot_fd_fit: result {result.model!r} ({result.method}) has no frequency-domain fit")
     f = np.asarray(result.frequency_hz)
     meas = np.asarray(result.measured)
     mod = np.asarray(result.modelled)
     seg = np.asarray(result.extra.get("segment_index", np.zeros(f.size, dtype=int)))
+    ids = [int(k) for k in np.unique(seg)]
+    slices = [slice(int(np.flatnonzero(seg == k)[0]), int(np.flatnonzero(seg == k)[-1]) + 1) for k in ids]
+    keep = [ids[i] for i in worst_segments(meas - mod, slices, max_segments)]
     r2 = result.fit.get("r2", float("nan"))
-    fig, (am, ap) = _two_axes(ax, f"{result.model}: frequency-domain fit (R² = {r2:.3f})")
-    for k in np.unique(seg):
+    note = f"; the {len(keep)} worst-fitted of {len(ids)} maneuvers" if len(keep) < len(ids) else ""
+    fig, (am, ap) = _two_axes(ax, f"{result.model}: frequency-domain fit (R² = {r2:.3f}{note}); "
+                                  f"o measured, — model")
+    spans = list(result.segments or ())
+    for j, k in enumerate(keep):
         m = seg == k
-        lab = f" seg {k}" if np.unique(seg).size > 1 else ""
-        am.semilogy(f[m], np.abs(meas[m]), "o", ms=3, mfc="none", color=f"C{k % 10}", label=f"measured{lab}")
-        am.semilogy(f[m], np.abs(mod[m]), "-", lw=1.2, color=f"C{k % 10}", label=f"model{lab}")
-        ap.plot(f[m], np.degrees(np.unwrap(np.angle(meas[m]))), "o", ms=3, mfc="none", color=f"C{k % 10}")
-        ap.plot(f[m], np.degrees(np.unwrap(np.angle(mod[m]))), "-", lw=1.2, color=f"C{k % 10}")
+        col = f"C{j % 10}"
+        lab = (f"seg {k}" + (f" ({spans[k][0]:.0f}–{spans[k][1]:.0f} s)" if k < len(spans) else "")
+               if len(ids) > 1 else "measured / model")
+        am.semilogy(f[m], np.abs(meas[m]), "o", ms=3, mfc="none", color=col, label=lab)
+        am.semilogy(f[m], np.abs(mod[m]), "-", lw=1.2, color=col)
+        ap.plot(f[m], np.degrees(np.unwrap(np.angle(meas[m]))), "o", ms=3, mfc="none", color=col)
+        ap.plot(f[m], np.degrees(np.unwrap(np.angle(mod[m]))), "-", lw=1.2, color=col)
     am.set_ylabel("|Y(f)|")
     ap.set_ylabel("phase [deg]")
     ap.set_xlabel("frequency [Hz]")
     for a in (am, ap):
         a.grid(True, alpha=0.3, which="both")
-    am.legend(loc="upper right", fontsize="small")
+    am.legend(loc="best", fontsize="x-small", ncol=2)
     return fig
 
 

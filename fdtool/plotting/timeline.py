@@ -25,6 +25,43 @@ DEFAULT_PANELS: tuple[tuple[str, tuple[str, ...], float, str], ...] = (
 )
 
 
+#: most points drawn per line: a 10-inch panel at 100 dpi has 1000 pixel columns, and a
+#: min/max envelope of 2 points per column draws the same picture as every sample
+MAX_POINTS = 4000
+
+
+#: most maneuver labels on the top panel
+MAX_LABELS = 30
+
+
+def envelope(t: np.ndarray, v: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, v)`` reduced to at most about ``max_points`` points that draw the same line.
+
+    The samples are split into ``max_points // 2`` consecutive bins and each bin
+    keeps its minimum and its maximum, in time order, so every peak of the signal
+    (a doublet's edge, a spike) is still drawn at full height.  Short signals are
+    returned as they are.
+    """
+    n = v.size
+    bins = max(1, max_points // 2)
+    if n <= max_points:
+        return t, v
+    per = int(np.ceil(n / bins))
+    m = (n // per) * per
+    tv, vv = t[:m].reshape(-1, per), v[:m].reshape(-1, per)
+    i_lo, i_hi = np.argmin(vv, axis=1), np.argmax(vv, axis=1)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    rows = np.arange(tv.shape[0])
+    t_out = np.column_stack([tv[rows, first], tv[rows, second]]).ravel()
+    v_out = np.column_stack([vv[rows, first], vv[rows, second]]).ravel()
+    if m < n:  # the partial last bin: its minimum and maximum too, in time order
+        rest_t, rest_v = t[m:], v[m:]
+        ends = sorted({int(np.argmin(rest_v)), int(np.argmax(rest_v))})
+        t_out, v_out = np.concatenate([t_out, rest_t[ends]]), np.concatenate([v_out, rest_v[ends]])
+    return t_out, v_out
+
+
 def _seg(seg: Any) -> dict:
     return seg.to_dict() if hasattr(seg, "to_dict") else dict(seg)
 
@@ -64,7 +101,7 @@ def plot_timeline(flight: Any, segments: Sequence[Any] = (), ax: Any = None,
     for a, (title, chans, k, unit) in zip(axes, shown):
         for c in chans:
             ch = flight[c]
-            a.plot(ch.time, ch.values * k, lw=0.8, label=c)
+            a.plot(*envelope(ch.time, ch.values * k), lw=0.8, label=c)
         for i, s in enumerate(segs):
             col = RATING_COLOURS.get(str(s.get("rating")), "#7f7f7f")
             a.axvspan(float(s["t_start"]), float(s["t_end"]), color=col, alpha=0.15, lw=0)
@@ -74,7 +111,11 @@ def plot_timeline(flight: Any, segments: Sequence[Any] = (), ax: Any = None,
     # label the segments once, on the top panel, so the bands can be matched to maneuvers.csv
     top = axes[0]
     ylim = top.get_ylim()
+    # at most MAX_LABELS labels (every k-th maneuver on long flights), or they overlap into a smear
+    every = max(1, int(np.ceil(len(segs) / MAX_LABELS)))
     for i, s in enumerate(segs):
+        if i % every:
+            continue
         top.text(0.5 * (float(s["t_start"]) + float(s["t_end"])), ylim[1], f"#{i} {s.get('kind', '')}",
                  ha="center", va="bottom", fontsize=7)
     axes[-1].set_xlabel("time from flight start [s]")

@@ -60,7 +60,7 @@ def write_campaign(batch: Any, settings: Any = None, aircraft: Any = None) -> tu
     (str, str)
         Paths of ``summary.csv`` and ``campaign.html``.
     """
-    from ..plotting.report import plot_campaign
+    from ..plotting.campaign import plot_campaign
     from .figures import ReportFigure, _png, _safe
     from .html import render_campaign
     from ..version import __version__

@@ -13,7 +13,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..estimation.results import is_bias_parameter
 from ..version import __version__
+from .tables import MAX_BIAS_ROWS
 
 
 def _env():  # -> jinja2.Environment
@@ -77,7 +79,9 @@ def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = 
                 "truth": tv,
                 "covered": (None if tv is None else bool(ci[i, 0] <= float(tv) <= ci[i, 1])),
             }
-            row["poor"] = row["rel"] > 0.3
+            row["bias"] = is_bias_parameter(n)
+            # a bias near zero has a large relative σ without being poorly determined
+            row["poor"] = row["rel"] > 0.3 and not row["bias"]
             rows.append(row)
     return rows
 
@@ -93,12 +97,16 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
     truth_d = comparable_truth(truth, (n for r in results for n in r.table.names))
     models: list[dict[str, Any]] = []
     for r in results:
+        all_rows = derivative_rows([r], truth_d)
+        biases = [row for row in all_rows if row["bias"]]
+        rows = [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)]
         models.append({
             "model": r.model, "method": r.method, "cov_type": r.table.cov_type,
             "confidence": r.table.confidence, "dof": r.table.dof,
             "fit": {k: r.fit.get(k) for k in ("r2", "s", "pse", "condition_number", "n", "dof") if k in r.fit},
             "warnings": list(r.warnings),
-            "rows": derivative_rows([r], truth_d),
+            "rows": rows,
+            "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
         })
     man = maneuvers_frame(outcome.segments).to_dict(orient="records")
     compat_rows: list[dict[str, Any]] = []
@@ -147,7 +155,7 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
                     for sec in ("maneuvers", "compat", "derivatives", "history")},
         "history": history,
         "has_truth": bool(truth_d),
-        "n_parameters": sum(len(m["rows"]) for m in models),
+        "n_parameters": sum(1 for m in models for row in m["rows"] if not row["bias"]),
         "n_poor": n_poor,
         "n_covered": sum(bool(c) for c in covered),
         "n_truth": len(covered),

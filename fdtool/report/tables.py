@@ -16,10 +16,14 @@ import numpy as np
 import pandas as pd
 
 from .._json import dumps_json, jsonable  # noqa: F401 - re-exported: the report's JSON is fdtool's one helper
-from ..estimation.results import TABLE_COLUMNS, EstimationResult
+from ..estimation.results import TABLE_COLUMNS, EstimationResult, is_bias_parameter
 
 #: fit statistics copied into every row of ``derivatives.csv`` (per model and method)
 FIT_COLUMNS = ("r2", "s", "pse", "condition_number", "n", "dof")
+
+#: most per-maneuver bias rows a table for people (derivatives.md, report.html) lists one by one;
+#: more are summarised in one line (derivatives.csv and .json always hold every one)
+MAX_BIAS_ROWS = 3
 
 #: columns of ``maneuvers.csv``
 MANEUVER_COLUMNS = (
@@ -126,10 +130,20 @@ def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -
         lines.append("")
         lines.append("| parameter | value | σ (used) | σ conventional | CI low | CI high | unit |")
         lines.append("|---|---:|---:|---:|---:|---:|---|")
+        biases = [i for i, name in enumerate(t.names) if is_bias_parameter(name)]
+        # many per-maneuver biases (a long flight) are one summary line, not a page of rows
+        folded = biases if len(biases) > MAX_BIAS_ROWS else []
         for i, name in enumerate(t.names):
+            if i in folded:
+                continue
             lines.append(f"| {name} | {_fmt(t.values[i], 5)} | {_fmt(t.stderr[i], 3)} | "
                          f"{_fmt(t.stderr_conventional[i], 3)} | {_fmt(ci[i, 0], 5)} | {_fmt(ci[i, 1], 5)} | "
                          f"{t.units[i] if t.units else ''} |")
+        if folded:
+            v, se = t.values[folded], t.stderr[folded]
+            lines += ["", f"Per-maneuver biases {t.names[folded[0]]} … {t.names[folded[-1]]}: {len(folded)} values "
+                          f"from {_fmt(v.min(), 5)} to {_fmt(v.max(), 5)} (σ {_fmt(se.min(), 3)} to "
+                          f"{_fmt(se.max(), 3)}); every one is in derivatives.csv."]
         stats = [f"{k} = {_fmt(_num(r.fit[k]))}" for k in FIT_COLUMNS if k in r.fit]
         if stats:
             lines += ["", "Fit: " + ", ".join(stats) + "."]

@@ -141,3 +141,38 @@ def test_report_renders_in_headless_chromium(tmp_path: Path):
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
     assert shot.exists() and shot.read_bytes().startswith(b"\x89PNG")
+
+
+def test_many_per_maneuver_biases_are_summarised_for_people_and_kept_in_the_csv(tmp_path: Path):
+    """A long flight fits one bias per maneuver: the tables for people fold them into one line (and a
+    collapsed block in the HTML), the CSV keeps every one, and a near-zero bias is not 'poorly determined'."""
+    from fdtool.report.html import flight_report_context
+    from fdtool.report.tables import MAX_BIAS_ROWS
+
+    k = MAX_BIAS_ROWS + 3
+    names = ("Cm_alpha", "Cm_q", "Cm_de") + tuple(f"Cm_0_s{i + 1}" for i in range(k))
+    r = ols_result(names=names, truth=(-0.4, -8.0, -0.6) + (1e-6,) * k)
+    md = derivatives_markdown([r])
+    assert "| Cm_q |" in md and "| Cm_0_s1 |" not in md
+    assert f"Per-maneuver biases Cm_0_s1 … Cm_0_s{k}: {k} values" in md
+    assert set(names) <= set(pd.read_csv(__import__("io").StringIO(derivatives_csv([r])))["parameter"])
+    ctx = flight_report_context(_outcome([r]), Settings(), _aircraft(), [])
+    m = ctx["models"][0]
+    assert [row["parameter"] for row in m["rows"]] == ["Cm_alpha", "Cm_q", "Cm_de"]
+    assert len(m["biases"]) == k and ctx["n_parameters"] == 3
+    assert not any(row["poor"] for row in m["biases"])
+
+
+def test_timeline_envelope_keeps_every_peak():
+    from fdtool.plotting.timeline import envelope
+
+    t = np.arange(360_001) * 0.01  # one hour at 100 Hz
+    v = np.sin(0.05 * t)
+    v[123_457] = 7.0  # a one-sample spike
+    v[300_001] = -6.0
+    te, ve = envelope(t, v, max_points=2000)
+    assert te.size <= 2002 and np.all(np.diff(te) >= 0)
+    assert ve.max() == 7.0 and ve.min() == -6.0
+    assert np.all(np.isin(te, t))  # points of the signal, not interpolations
+    short_t, short_v = envelope(t[:100], v[:100])
+    assert short_t.size == 100
