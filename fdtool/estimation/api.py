@@ -29,7 +29,7 @@ from ..flight import FlightData
 from ..settings import EstimationSettings
 from .coefficients import CoefficientData, segment_coefficients, segment_range
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
-from .ols import ols, stack_segments
+from .ols import ols_segments, stack_segments
 from .results import DerivativeTable, EstimationResult
 from .stepwise import stepwise
 
@@ -145,17 +145,22 @@ def fit_equation_error(
     steps: tuple[dict[str, Any], ...] = ()
     Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regs]) if regs else np.zeros((len(d), 0))
           for d in datas]
-    X, z, slices = stack_segments(Xs, zs, intercept=spec.intercept)
     nb = len(datas) if spec.intercept else 0
     if settings.stepwise and regs:
+        X, z, _ = stack_segments(Xs, zs, intercept=spec.intercept)
         sw = stepwise(X[:, :len(regs)], z, list(regs), forced=X[:, len(regs):] if nb else None)
         steps = sw.steps
         if not sw.selected and not nb:
             raise EstimationError(f"model {spec.name!r}: stepwise regression kept no regressor")
         idx = [regs.index(r) for r in sw.selected]
-        X = np.hstack([X[:, idx], X[:, len(regs):]])
+        Xs = [x[:, idx] for x in Xs]
         regs = sw.selected
-    fit = ols(X, z, slices)
+    # the structured fit: a long flight's hundreds of per-maneuver biases never form a matrix
+    fit = ols_segments(Xs, zs, intercept=spec.intercept)
+    z = np.concatenate([np.asarray(zk, dtype=float).ravel() for zk in zs])
+    npar = len(regs) + nb
+    bounds = np.concatenate([[0], np.cumsum([len(zk) for zk in zs])])
+    slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
     names = [spec.parameter(r) for r in regs]
     names += _bias_names(spec, nb) if nb else []
     units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
@@ -173,7 +178,7 @@ def fit_equation_error(
         # parameter's effective number of independent samples is N_eff = N (σ_conv/σ_col)²;
         # its variance is scaled by N_eff/(N_eff − n), and the intervals use Student t
         # with the effective degrees of freedom of the least determined parameter.
-        npar = X.shape[1]
+        # (npar: regressors and biases, counted above)
         ratio = fit.stderr_colored * k / np.where(fit.stderr_conventional > 0, fit.stderr_conventional, 1.0)
         neff = np.minimum(fit.n / np.maximum(ratio, 1.0) ** 2, float(fit.n))
         k = k * np.sqrt(neff / np.maximum(neff - npar, 1.0))

@@ -186,24 +186,32 @@ def colored_dof(
     num = np.zeros(A.shape[1])
     den = np.zeros(A.shape[1])
     for sl in segs:
-        vs = v[sl]
-        P = np.abs(np.fft.rfft(vs)) ** 2
-        h = int(min(half_width, max(P.size // 4, 0)))
-        if h > 0:
-            # moving average with reflected ends: a local estimate of the residual spectrum
-            S = np.convolve(np.pad(P, h, mode="reflect"), np.ones(2 * h + 1) / (2 * h + 1), mode="valid")
-        else:
-            S = P
-        nu = np.full(P.size, 2.0)
-        nu[0] = 1.0
-        if vs.size % 2 == 0:
-            nu[-1] = 1.0
-        W = np.abs(np.fft.rfft(A[sl], axis=0)) ** 2 * S[:, None]
-        num += W.sum(axis=0)
-        den += (W**2 / nu[:, None]).sum(axis=0)
+        dn, dd = _dof_terms(v[sl], np.fft.rfft(A[sl], axis=0), half_width)
+        num += dn
+        den += dd
+    return _satterthwaite(num, den)
+
+
+def _dof_terms(vs: np.ndarray, FA: np.ndarray, half_width: int) -> tuple[np.ndarray, np.ndarray]:
+    """One record's sums Σ w_f and Σ w_f²/ν_f of :func:`colored_dof`, from the transform ``FA`` of its A rows."""
+    P = np.abs(np.fft.rfft(vs)) ** 2
+    h = int(min(half_width, max(P.size // 4, 0)))
+    if h > 0:
+        # moving average with reflected ends: a local estimate of the residual spectrum
+        S = np.convolve(np.pad(P, h, mode="reflect"), np.ones(2 * h + 1) / (2 * h + 1), mode="valid")
+    else:
+        S = P
+    nu = np.full(P.size, 2.0)
+    nu[0] = 1.0
+    if vs.size % 2 == 0:
+        nu[-1] = 1.0
+    W = np.abs(FA) ** 2 * S[:, None]
+    return W.sum(axis=0), (W**2 / nu[:, None]).sum(axis=0)
+
+
+def _satterthwaite(num: np.ndarray, den: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
-        out = np.where(den > 0, num**2 / den, np.nan)
-    return out
+        return np.where(den > 0, num**2 / den, np.nan)
 
 
 def ols(
@@ -318,3 +326,127 @@ def stack_segments(
         slices.append(slice(start, start + len(zk)))
         start += len(zk)
     return np.vstack(rows), np.concatenate(out_z), slices
+
+
+def ols_segments(Xs: Sequence[np.ndarray], zs: Sequence[np.ndarray], intercept: bool = True) -> OLSFit:
+    """:func:`ols` of several maneuvers, each with its own bias, without forming the stacked matrix.
+
+    The same fit as ``ols(*stack_segments(Xs, zs, intercept))`` (same parameter order:
+    the regressors, then one bias per segment; same covariances, degrees of freedom,
+    statistics), but the K bias columns are handled through their structure: θ̂ comes
+    from the regressors with each segment's mean removed (Frisch–Waugh–Lovell), the
+    biases from the segment means, and (ZᵀZ)⁻¹ of the stacked matrix Z = [X D] in
+    closed form.  The stacked matrix of a long flight (hundreds of maneuvers) is
+    N × (n + K) and mostly zeros; its SVD, coloured-residual products and transforms
+    cost O(N K²) and took most of an hour-long flight's analysis.  Here they cost
+    O(N n log N + K² n).
+
+    Parameters
+    ----------
+    Xs : sequence of arrays, each (N_k, n)
+        Regressors of each segment (without bias columns).
+    zs : sequence of arrays, each (N_k,)
+        Outputs of each segment.
+    intercept : bool
+        One bias per segment; without, this is ``ols`` of the stacked rows.
+
+    Returns
+    -------
+    OLSFit
+
+    Raises
+    ------
+    EstimationError
+        As :func:`ols`.
+    """
+    if not Xs:
+        raise EstimationError("no segments to fit")
+    n = np.asarray(Xs[0]).shape[1] if np.asarray(Xs[0]).ndim == 2 else 0
+    if not intercept or n == 0:
+        return ols(*stack_segments(Xs, zs, intercept=intercept))
+    Xl = [np.asarray(Xk, dtype=float).reshape(len(zk), n) for Xk, zk in zip(Xs, zs)]
+    zl = [np.asarray(zk, dtype=float).ravel() for zk in zs]
+    K = len(Xl)
+    Nk = np.array([z.size for z in zl])
+    N, P = int(Nk.sum()), n + K
+    if np.any(Nk == 0):
+        raise EstimationError("a segment without samples cannot be fitted")
+    if N <= P:
+        raise EstimationError(f"{N} samples are not enough to estimate {P} parameters")
+    X = np.vstack(Xl)
+    z = np.concatenate(zl)
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(z))):
+        raise EstimationError("regressors or output contain NaN or inf")
+    norms_x = np.linalg.norm(X, axis=0)
+    if np.any(norms_x == 0):
+        raise EstimationError(f"regressor column(s) {list(np.flatnonzero(norms_x == 0))} are identically zero")
+    starts = np.concatenate([[0], np.cumsum(Nk)])
+    slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
+    xbar = np.array([Xk.mean(axis=0) for Xk in Xl])  # (K, n)
+    zbar = np.array([zk.mean() for zk in zl])
+    Xw = X - np.repeat(xbar, Nk, axis=0)  # within-segment regressors
+    zw = z - np.repeat(zbar, Nk)
+    norms_w = np.linalg.norm(Xw, axis=0)
+    if np.any(norms_w == 0):
+        raise EstimationError(f"regressors are linearly dependent (column(s) {list(np.flatnonzero(norms_w == 0))} "
+                              f"constant within every segment, like its biases)")
+    U, sv, Vt = np.linalg.svd(Xw / norms_w, full_matrices=False)
+    cond_w = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    if not np.isfinite(cond_w) or cond_w > 1e12:
+        raise EstimationError(f"regressors are linearly dependent (condition number {cond_w:.3g})")
+    theta_x = (Vt.T @ ((U.T @ zw) / sv)) / norms_w
+    G = (Vt.T / sv**2) @ Vt / np.outer(norms_w, norms_w)  # (X̃ᵀX̃)⁻¹
+    bias = zbar - xbar @ theta_x
+    theta = np.concatenate([theta_x, bias])
+    # (ZᵀZ)⁻¹ of Z = [X D] by blocks: [[G, −G X̄ᵀ], [−X̄ G, diag(1/N_k) + X̄ G X̄ᵀ]]
+    H = np.empty((P, P))
+    H[:n, :n] = G
+    H[:n, n:] = -G @ xbar.T
+    H[n:, :n] = H[:n, n:].T
+    H[n:, n:] = xbar @ G @ xbar.T + np.diag(1.0 / Nk)
+    H = 0.5 * (H + H.T)
+    fitted = X @ theta_x + np.repeat(bias, Nk)
+    res = z - fitted
+    dof = N - P
+    sse = float(res @ res)
+    s2 = sse / dof
+    cov_conv = s2 * H
+    # coloured middle Σ_k Z_kᵀ T_k Z_k: a segment's rows of Z are [X_k, 1 in column n + k]
+    middle = np.zeros((P, P))
+    num = np.zeros(P)
+    den = np.zeros(P)
+    for k, sl in enumerate(slices):
+        Xk1 = np.column_stack([X[sl], np.ones(Nk[k])])
+        Mk = colored_middle(Xk1, res[sl])
+        middle[:n, :n] += Mk[:n, :n]
+        middle[:n, n + k] = Mk[:n, n]
+        middle[n + k, :n] = Mk[n, :n]
+        middle[n + k, n + k] = Mk[n, n]
+        # rows of A = Z H on this segment are X_k H[:n] + H[n + k]; their transform follows by linearity
+        F = np.fft.rfft(Xk1, axis=0)
+        FA = F[:, :n] @ H[:n] + F[:, n:] * H[n + k][None, :]
+        dn, dd = _dof_terms(res[sl], FA, 5)
+        num += dn
+        den += dd
+    cov_col = H @ middle @ H
+    cov_col = 0.5 * (cov_col + cov_col.T)
+    dof_col = _satterthwaite(num, den)
+    zc = z - z.mean()
+    sst = float(zc @ zc)
+    r2 = 1.0 - sse / sst if sst > 0 else 1.0
+    pse = sse / N + (sst / N) * P / N
+    # ZᵀZ by blocks, for the condition number and the correlation matrix of the stacked columns
+    ZtZ = np.zeros((P, P))
+    ZtZ[:n, :n] = X.T @ X
+    ZtZ[:n, n:] = (xbar * Nk[:, None]).T
+    ZtZ[n:, :n] = ZtZ[:n, n:].T
+    ZtZ[n:, n:] = np.diag(Nk.astype(float))
+    norms = np.sqrt(np.diag(ZtZ))
+    ev = np.linalg.eigvalsh(ZtZ / np.outer(norms, norms))
+    cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0 else cond_w
+    mean = np.concatenate([xbar.T @ Nk / N, Nk / N])
+    C = ZtZ - N * np.outer(mean, mean)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sd = np.sqrt(np.clip(np.diag(C), 0.0, None))
+        corr = C / np.outer(sd, sd)
+    return OLSFit(theta, cov_conv, cov_col, fitted, res, s2, r2, pse, cond, corr, N, dof, dof_col)
