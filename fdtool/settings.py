@@ -214,6 +214,18 @@ class EstimationSettings:
         Smooth the measured states that enter as regressors (α, β, V, p, q, r) over
         each segment before the fit (SIDPAC practice): least squares takes regressors
         as exact, and their measurement noise would bias the estimates.
+    free_response_s : float
+        Estimation window, s: each *detected* maneuver is fitted up to this long past
+        the end of its input, so that the free response (the decaying motion with the
+        controls back at trim) is used too; the window stops 0.5 s before the next
+        maneuver and at the flight's end (:func:`fdtool.maneuvers.windows.estimation_windows`).
+        Manual segments (``--segment``, ``[maneuvers] segments``) are fitted as given.
+        0 fits the maneuvers as detected.  Default 3.0: over 10 simulated F-4 flights
+        (f4_doublets inputs, 5 % noise) and 6 B-747 flights (b747_lateral inputs, 3 %),
+        3 s gives most of the gain in standard error (F-4 CY_r 0.38 -> 0.14, CY_beta
+        0.013 -> 0.005; B-747 CY_beta 0.027 -> 0.015) and the best-calibrated lateral
+        intervals (rms of (estimate - truth)/σ 1.40 -> 1.12 and 1.27 -> 1.10); 6 and 9 s
+        shrink σ little more and calibrate worse on the B-747 (rms 1.44).
     """
 
     methods: tuple[str, ...] = ("ee", "fd")
@@ -226,6 +238,7 @@ class EstimationSettings:
     stepwise: bool = False
     smoothing: str = "fourier"
     smooth_regressors: bool = True
+    free_response_s: float = 3.0
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,8 @@ def check_settings(settings: EstimationSettings) -> None:
         raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
     if settings.smoothing not in ("fourier", "savgol"):
         raise ConfigError(f"estimation.smoothing = {settings.smoothing!r}: use 'fourier' or 'savgol'")
+    if not (np.isfinite(settings.free_response_s) and settings.free_response_s >= 0):
+        raise ConfigError(f"estimation.free_response_s = {settings.free_response_s!r} must be a number >= 0 (s)")
     if not 0.0 <= settings.freq_min_hz < settings.freq_max_hz or settings.freq_step_hz <= 0:
         raise ConfigError(f"estimation.freq_min_hz/freq_max_hz/freq_step_hz = {settings.freq_min_hz}/"
                           f"{settings.freq_max_hz}/{settings.freq_step_hz}: need 0 <= min < max and step > 0")
@@ -79,6 +81,36 @@ def _segment_axes(seg: Any, data: CoefficientData) -> tuple[str, ...]:
     if ax in ("longitudinal", "lateral") and kind != "manual":
         return (ax,)
     return excited_axes(data)
+
+
+def _is_detected(seg: Any) -> bool:
+    """Whether a segment came from maneuver detection (its estimation window may grow).
+
+    Detected :class:`~fdtool.maneuvers.Segment` objects (or their ``to_dict`` mappings)
+    carry a ``kind`` other than ``"manual"``; ranges the user gave are ``kind="manual"``
+    Segments (:func:`fdtool.maneuvers.manual_segments`) or plain ``(t_start, t_end)`` pairs.
+    """
+    kind = seg.get("kind") if isinstance(seg, dict) else getattr(seg, "kind", None)
+    return kind is not None and kind != "manual"
+
+
+def estimation_ranges(flight: FlightData, segments: Sequence[Any],
+                      settings: EstimationSettings | None = None) -> list[tuple[float, float]]:
+    """The time ranges (s) the estimator fits: each detected maneuver with its free response.
+
+    Detected maneuvers are extended by up to ``settings.free_response_s`` past their end
+    (:func:`fdtool.maneuvers.windows.estimation_windows`: never into another maneuver, kept
+    0.5 s before its start, never past the flight's end); manual segments and plain
+    ``(t_start, t_end)`` pairs are returned as given.
+    """
+    from ..maneuvers.windows import estimation_windows
+
+    settings = settings or EstimationSettings()
+    ranges = [segment_range(s) for s in segments]
+    if settings.free_response_s <= 0 or not ranges:
+        return ranges
+    t_end = float(flight.t_end)
+    return estimation_windows(ranges, settings.free_response_s, t_end, extend=[_is_detected(s) for s in segments])
 
 
 def _bias_names(spec: ModelSpec, k: int) -> list[str]:
@@ -370,9 +402,13 @@ def estimate(
     segments : sequence
         :class:`fdtool.maneuvers.Segment` objects (their ``axis`` chooses the models
         fitted on them) or ``(t_start, t_end)`` pairs in s (the axes are then those
-        whose controls or rates move, see :func:`excited_axes`).
+        whose controls or rates move, see :func:`excited_axes`).  Detected segments are
+        fitted over their estimation window, the maneuver plus up to
+        ``settings.free_response_s`` of free response (:func:`estimation_ranges`); the
+        results' ``segments`` are the ranges fitted.
     settings : EstimationSettings, optional
-        Methods, models, confidence, covariance type, stepwise, frequencies, smoothing.
+        Methods, models, confidence, covariance type, stepwise, frequencies, smoothing,
+        free response.
 
     Returns
     -------
@@ -392,9 +428,8 @@ def estimate(
     if not segments:
         raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
                               "find some")
-    for s in segments:
-        segment_range(s)
-    datas = segment_coefficients(flight, aircraft, segments, settings.smoothing,
+    windows = estimation_ranges(flight, segments, settings)
+    datas = segment_coefficients(flight, aircraft, windows, settings.smoothing,
                                  smooth_regressors=settings.smooth_regressors)
     seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
     axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]

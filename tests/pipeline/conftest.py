@@ -41,6 +41,21 @@ def sample_flights() -> list[tuple[Path, Path, dict]]:
     return out
 
 
+def analysis_settings(log: Path) -> Path | None:
+    """The analysis-settings file of a sample flight: ``configs/<flight id>.toml`` when that file
+    is a settings file (not an aircraft config), e.g. ``configs/f4_failure.toml``."""
+    from fdtool.settings import Settings
+
+    path = REPO / "configs" / f"{log.name.split('.')[0]}.toml"
+    if not path.is_file():
+        return None
+    try:
+        Settings.from_toml(path)
+    except Exception:  # an aircraft config named like the flight
+        return None
+    return path
+
+
 @pytest.fixture(scope="session")
 def samples() -> list[tuple[Path, Path, dict]]:
     s = sample_flights()
@@ -85,3 +100,21 @@ def identify_samples(root: Path) -> dict[str, tuple[Path, Path, dict, int]]:
 def identified(samples, tmp_path_factory) -> dict[str, tuple[Path, Path, dict, int]]:
     """See :func:`identify_samples`."""
     return identify_samples(tmp_path_factory.mktemp("identify"))
+
+
+@pytest.fixture(scope="session")
+def identified_with_settings(samples, tmp_path_factory) -> dict[str, tuple[Path, Path, dict, int]]:
+    """The sample flights that have their own analysis settings (:func:`analysis_settings`),
+    identified with them (``fdtool identify LOG --aircraft CFG --settings configs/<id>.toml``)
+    as a flight-test engineer would analyse them: flight id -> (results dir, log, truth, exit status)."""
+    root = tmp_path_factory.mktemp("identify-settings")
+    out = {}
+    for log, cfg, truth in samples:
+        st = analysis_settings(log)
+        if st is None:
+            continue
+        code = _identify(["identify", str(log), "--aircraft", str(cfg), "--settings", str(st), "--out", str(root),
+                          "-q", "--set", "report.figures=false"])
+        fid = log.name.split(".")[0]
+        out[fid] = (root / fid, log, truth, code)
+    return out

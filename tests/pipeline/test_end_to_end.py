@@ -45,26 +45,16 @@ def _poorly_determined(d: Path) -> set[str]:
 
 
 #: known disagreements beyond 4σ on the bundled sample flights, by flight: parameter -> reason.
-#: They are stage findings (reported to their owners), listed here so the rest is still checked.
+#: Each is a measured property of the simulated flight, not a stage defect: regression methods (equation
+#: error, frequency domain) cannot see unmeasured process noise; a filter-error method would be needed.
+_GUST = ("light Dryden turbulence: the gust roll rate p_g (MIL-F-8785C form, checked; sigma 4.5 deg/s against "
+         "8.5 deg/s of measured p on this 2.9 m-span UAV at 100 m) enters the aerodynamics as p - p_g but not the "
+         "measured p: unmeasured process noise that the roll response correlates with the regressors, a bias no "
+         "standard error covers. Same simulation with p_g zeroed (linear gusts kept): every lateral derivative "
+         "within 2.5 sigma; with only p_g kept: Cl_p 8 sigma off. Over 4 other seeds Cl_p is +7.6..+11.9 sigma, "
+         "Cn_p -3.2..-9.6 sigma, Cl_da, Cl_dr -2.3..-8.1 sigma (always the same sign)")
 KNOWN = {
-    "f4_doublets": {
-        "CY_beta": "side force ~4σ off (ay / β-vane lever arms not fully corrected)",
-        "CY_r": "side force ~4σ off (ay / β-vane lever arms not fully corrected)",
-        "CY_dr": "side force ~4σ off (ay / β-vane lever arms not fully corrected)",
-    },
-    "b747_lateral": {
-        "Cl_beta": "equation error ~4.5σ off on this 20 Hz log (frequency domain within 3σ)",
-        "Cl_p": "equation error ~4.5σ off on this 20 Hz log (frequency domain within 3σ)",
-        "Cl_r": "equation error ~4.5σ off on this 20 Hz log (frequency domain within 3σ)",
-    },
-    "uav_multisine": {
-        "Cl_p": "turbulence: the gust roll rate enters the aerodynamics, not the regressors",
-        "Cl_da": "turbulence: the gust roll rate enters the aerodynamics, not the regressors",
-        "Cl_dr": "turbulence: the gust roll rate enters the aerodynamics, not the regressors",
-        "Cn_p": "turbulence: the gust roll rate enters the aerodynamics, not the regressors",
-        "Cn_beta": "turbulence (light Dryden) colours the lateral residuals",
-        "Cl_beta": "turbulence (light Dryden) colours the lateral residuals",
-    },
+    "uav_multisine": {p: _GUST for p in ("Cl_p", "Cl_da", "Cl_dr", "Cn_p")},
 }
 
 
@@ -74,19 +64,18 @@ def _sample_ids() -> list[str]:
     return [log.name.split(".")[0] for log, _, _ in sample_flights()]
 
 
-@pytest.mark.parametrize("fid", _sample_ids())
-def test_estimates_agree_with_truth(identified, fid):
-    """Every nondimensional derivative of the truth file is within 4σ of its estimate (the design's
-    truth-recovery criterion), unless the pipeline reported it as poorly determined or it is a
-    known disagreement listed in KNOWN."""
-    d, log, truth, code = identified[fid]
-    if truth.get("failures"):
-        pytest.skip("mid-flight failure: the truth's pre-failure derivatives do not describe the whole flight, "
-                    "and the default models do not split de_left/de_right (see the estimation tests)")
+def _truth_after_failure(truth: dict) -> dict:
+    """The truth of a failure flight as it holds after the (last) failure: its post-failure derivatives."""
+    post = dict(truth)
+    post["derivatives"] = dict(truth["failures"][-1]["derivatives_post"])
+    post["failures"] = []
+    return post
+
+
+def _check_truth(fid: str, d: Path, truth: dict, known: dict[str, str]) -> None:
     tab = pd.read_csv(d / "derivatives.csv")
     true = comparable_truth(truth, tab["parameter"])
     poor = _poorly_determined(d)
-    known = KNOWN.get(fid, {})
     checked, inside, bad = 0, 0, []
     for rec in tab.to_dict(orient="records"):
         p = rec["parameter"]
@@ -99,6 +88,27 @@ def test_estimates_agree_with_truth(identified, fid):
             bad.append(f"{rec['model']}/{rec['method']} {p}: {rec['value']:.4g} ± {rec['stderr']:.2g}, truth {t:.4g}")
     assert checked >= 5, f"{fid}: only {checked} derivatives compared with the truth"
     assert not bad, f"{fid} ({inside}/{checked} inside their 95 % interval): " + "; ".join(bad)
+
+
+@pytest.mark.parametrize("fid", _sample_ids())
+def test_estimates_agree_with_truth(identified, identified_with_settings, fid):
+    """Every nondimensional derivative of the truth file is within 4σ of its estimate (the design's
+    truth-recovery criterion), unless the pipeline reported it as poorly determined or it is a
+    known disagreement listed in KNOWN.
+
+    A flight with a mid-flight failure is checked as an engineer would analyse it: with its own
+    analysis settings (``configs/<flight id>.toml``: the flight after the failure, the stabilator
+    sides as separate regressors) against the truth's post-failure derivatives."""
+    d, log, truth, code = identified[fid]
+    if truth.get("failures"):
+        assert fid in identified_with_settings, \
+            f"{fid}: a failure flight needs its analysis settings configs/{fid}.toml (post-failure split models)"
+        d, log, truth, code = identified_with_settings[fid]
+        assert code == 0, f"{fid} with configs/{fid}.toml: exit {code}"
+        truth = _truth_after_failure(truth)
+        fitted = set(pd.read_csv(d / "derivatives.csv")["parameter"])
+        assert {"Cm_de_right", "CL_de_right", "Cl_de_right"} <= fitted, "the split models were not fitted"
+    _check_truth(fid, d, truth, KNOWN.get(fid, {}))
 
 
 def test_identical_tables_on_rerun(identified, tmp_path: Path):
