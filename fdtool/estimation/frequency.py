@@ -198,100 +198,133 @@ def _sigma_blocks(S: np.ndarray, kernels: Sequence[tuple[np.ndarray, np.ndarray]
 
 def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
            names: Sequence[str] = ()) -> dict[str, Any]:
-    """Least squares over stacked segments with conventional and coloured covariances."""
+    """Least squares over stacked segments with conventional and coloured covariances.
+
+    Each segment's boundary (nuisance) terms act on that segment's equations only,
+    so they are projected out segment by segment (Frisch–Waugh–Lovell): the physical
+    parameters come from the projected regressors X̃, their covariance blocks from
+    (X̃ᵀX̃)⁻¹, and the hat matrix of the full problem is blockdiag(Q_s Q_sᵀ) + X̃ (X̃ᵀX̃)⁻¹ X̃ᵀ
+    (Q_s an orthonormal basis of segment s's boundary terms).  The numbers are those
+    of the stacked problem, at a cost linear in the number of segments (the stacked
+    matrix has two nuisance columns per segment, hundreds on a long flight).
+    """
     omega = 2 * np.pi * freqs_hz
     m = freqs_hz.size
+    K = len(segs)
     q_tot = sum(s.G.shape[1] for s in segs)
     P = p + q_tot
-    # Nuisance columns sit after the p physical ones; build [X | G] per segment.
-    A_c = np.vstack([np.hstack([s.X, np.zeros((m, q_tot), dtype=complex)]) for s in segs])
-    c0 = 0
-    for i, s in enumerate(segs):
-        A_c[i * m:(i + 1) * m, p + c0:p + c0 + s.G.shape[1]] = s.G
-        c0 += s.G.shape[1]
     Y_c = np.concatenate([s.Y for s in segs])
     n_eq = 2 * Y_c.size
     if n_eq <= P:
         raise EstimationError(f"frequency-domain fit: {n_eq} real equations for {P} parameters; "
                               f"use more frequencies or segments")
-    A = _stacked(A_c)
-    b = _stacked(Y_c)
-    # Column scaling before the QR-based solve keeps the result exact to rounding
-    # even when regressors differ by orders of magnitude (rad vs ft/s).
-    scale = np.sqrt(np.sum(A * A, axis=0))
+    Xr = [_stacked(s.X) for s in segs]  # (2m, p) real equations [Re; Im]
+    br = [_stacked(s.Y) for s in segs]
+    scale = np.sqrt(sum(np.sum(x * x, axis=0) for x in Xr))
     if np.any(scale == 0) or not np.all(np.isfinite(scale)):
         bad = int(np.flatnonzero(~(scale > 0))[0])
-        what = repr(names[bad]) if bad < len(names) else ("boundary term" if bad >= p else str(bad))
+        what = repr(names[bad]) if bad < len(names) else str(bad)
         raise EstimationError(f"frequency-domain fit: regressor {what} has no content in the frequency band "
                               f"(constant or zero signal)")
-    As = A / scale
-    sv = np.linalg.svd(As, compute_uv=False)
+    Qs, Rs = [], []
+    for s in segs:
+        Gr = _stacked(s.G)
+        if Gr.shape[1] and not np.all(np.isfinite(Gr)):
+            raise EstimationError("frequency-domain fit: boundary term has no content in the frequency band")
+        Q, R = np.linalg.qr(Gr)
+        d = np.abs(np.diag(R))
+        if d.size and (d.min() <= 1e-13 * max(d.max(), 1e-300)):
+            raise EstimationError("frequency-domain fit: the boundary terms are linearly dependent in the band")
+        Qs.append(Q)
+        Rs.append(R)
+    # regressors and output with each segment's boundary terms projected out
+    Xt = [x - Q @ (Q.T @ x) for x, Q in zip(Xr, Qs)]
+    bt = [b - Q @ (Q.T @ b) for b, Q in zip(br, Qs)]
+    Xt_all = np.vstack(Xt)
+    sc = np.sqrt(np.sum(Xt_all * Xt_all, axis=0))
+    if np.any(sc <= 1e-13 * scale):
+        raise EstimationError("frequency-domain fit: the regressors are linearly dependent in the frequency band")
+    # column scaling before the SVD keeps the result exact to rounding when regressors
+    # differ by orders of magnitude (rad vs ft/s)
+    U, sv, Vt = np.linalg.svd(Xt_all / sc, full_matrices=False)
     if sv[-1] <= sv[0] * 1e-13:
         raise EstimationError("frequency-domain fit: the regressors are linearly dependent in the frequency band")
-    theta_s, *_ = np.linalg.lstsq(As, b, rcond=None)
-    theta = theta_s / scale
-    G_inv = np.linalg.inv(As.T @ As) / np.outer(scale, scale)  # [Re(XᴴX)]⁻¹
-    G_inv = 0.5 * (G_inv + G_inv.T)
-    model_c = A_c @ theta
+    theta_x = (Vt.T @ ((U.T @ np.concatenate(bt)) / sv)) / sc
+    Gt = (Vt.T / sv**2) @ Vt / np.outer(sc, sc)  # (X̃ᵀX̃)⁻¹ = the physical block of [Re(AᴴA)]⁻¹
+    Gt = 0.5 * (Gt + Gt.T)
+    betas = [np.linalg.solve(R, Q.T @ (b - x @ theta_x)) if R.size else np.zeros(0)
+             for x, b, Q, R in zip(Xr, br, Qs, Rs)]
+    theta = np.concatenate([theta_x] + betas)
+    model_c = np.concatenate([s.X @ theta_x + s.G @ bb for s, bb in zip(segs, betas)])
     e_c = Y_c - model_c
     rss = float(np.sum(np.abs(e_c) ** 2))
 
     # Conventional: independent real equations with equal variance.
     s2 = rss / (n_eq - P)
-    cov_conv = s2 * G_inv
-    cov_seed = rss / max(Y_c.size - P, 1) * G_inv  # seed 000 eq. 12 (complex sum / (m − p))
+    cov_conv = s2 * Gt
+    cov_seed = rss / max(Y_c.size - P, 1) * Gt  # seed 000 eq. 12 (complex sum / (m − p))
 
     # Coloured: sandwich with a stationary equation error of spectrum S(ω).
     T = np.array([s.n * s.dt for s in segs])
-    E = e_c.reshape(len(segs), m)
+    E = e_c.reshape(K, m)
     half = 3.0 / float(np.mean(T))
     raw = np.sum(np.abs(E) ** 2, axis=0) / np.sum(T)  # pooled |E|²/T
     smooth = _smoothing_weights(freqs_hz, half)
     raw_s = np.maximum(smooth @ raw, 1e-300)
-    A_seg = [_stacked(A_c[i * m:(i + 1) * m]) for i in range(len(segs))]
-    # The fit absorbs residual power where the regressors have it (low
-    # frequencies, where the information is): |ê|² underestimates S there.  Choose
-    # S so that the *expected* smoothed residual spectrum E|ê_k|² = diag(R Σ(S) R)
-    # matches the observed one (a local leverage correction; a few fixed-point steps).
-    S = raw_s.copy()
     # segments of equal length share their kernels (one evaluation per distinct length)
     by_len: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
     for s in segs:
         if (s.n, s.dt) not in by_len:
             by_len[(s.n, s.dt)] = _dirichlet_matrices(omega, s.n, s.dt)
     kernels = [by_len[(s.n, s.dt)] for s in segs]
-    AGs = [Ai @ G_inv for Ai in A_seg]
+    Bs = [x @ Gt for x in Xt]  # rows of the physical part of the hat matrix: H = QQᵀ + B X̃ᵀ
+
+    def moments(sigs: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+        SX = [Sig @ x for Sig, x in zip(sigs, Xt)]
+        SQ = [Sig @ Q for Sig, Q in zip(sigs, Qs)]
+        M = sum(x.T @ sx for x, sx in zip(Xt, SX))  # Σ_s X̃_sᵀ Σ_s X̃_s
+        return M, SX, SQ
+
+    # The fit absorbs residual power where the regressors have it (low
+    # frequencies, where the information is): |ê|² underestimates S there.  Choose
+    # S so that the *expected* smoothed residual spectrum E|ê_k|² = diag(R Σ(S) R)
+    # matches the observed one (a local leverage correction; a few fixed-point steps).
+    S = raw_s.copy()
     for _ in range(4):
         sigs = _sigma_blocks(S, kernels)
-        SAs = [Sig @ Ai for Ai, Sig in zip(A_seg, sigs)]
-        AtSA = sum(Ai.T @ SA for Ai, SA in zip(A_seg, SAs))
+        M, SX, SQ = moments(sigs)
         expected = np.zeros(m)
-        for Ai, AG, Sig, SA in zip(A_seg, AGs, sigs, SAs):
-            d = np.diag(Sig) - 2.0 * np.sum(AG * SA, axis=1) + np.sum((AG @ AtSA) * AG, axis=1)
+        for Sig, Q, B, sx, sq in zip(sigs, Qs, Bs, SX, SQ):
+            # diag(Σ) − 2 diag(HΣ) + diag(HΣH) on this segment's rows
+            QtSX = Q.T @ sx
+            d = (np.diag(Sig) - 2.0 * (np.sum(Q * sq, axis=1) + np.sum(B * sx, axis=1))
+                 + np.sum((Q @ (Q.T @ sq)) * Q, axis=1) + 2.0 * np.sum((Q @ QtSX) * B, axis=1)
+                 + np.sum((B @ M) * B, axis=1))
             expected += d[:m] + d[m:]
         expected /= np.sum(T)
         S = S * raw_s / np.maximum(smooth @ expected, 1e-300)
     sigs = _sigma_blocks(S, kernels)
-    AtSA = np.zeros((P, P))
-    AtSSA = np.zeros((P, P))
-    tr_S = 0.0
-    tr_SS = 0.0
-    for Ai, Sig in zip(A_seg, sigs):
-        SA = Sig @ Ai
-        AtSA += Ai.T @ SA
-        AtSSA += SA.T @ SA
-        tr_S += float(np.trace(Sig))
-        tr_SS += float(np.sum(Sig * Sig))
-    GA = G_inv @ AtSA
-    tr_RS = tr_S - float(np.trace(GA))
-    tr_RSRS = tr_SS - 2.0 * float(np.sum(G_inv * AtSSA)) + float(np.sum(GA * GA.T))
+    M, SX, SQ = moments(sigs)
+    tr_S = sum(float(np.trace(Sig)) for Sig in sigs)
+    tr_SS = sum(float(np.sum(Sig * Sig)) for Sig in sigs)
+    GM = Gt @ M
+    tr_HS = sum(float(np.sum(Q * sq)) for Q, sq in zip(Qs, SQ)) + float(np.trace(GM))
+    tr_HSS = (sum(float(np.sum(sq * sq)) for sq in SQ)
+              + float(np.sum(Gt * sum(sx.T @ sx for sx in SX))))
+    QSQ = [Q.T @ sq for Q, sq in zip(Qs, SQ)]
+    QSX = [Q.T @ sx for Q, sx in zip(Qs, SX)]
+    tr_HSHS = (sum(float(np.sum(a * a.T)) for a in QSQ)
+               + 2.0 * float(np.sum(Gt * sum(a.T @ a for a in QSX)))
+               + float(np.sum(GM * GM.T)))
+    tr_RS = tr_S - tr_HS
+    tr_RSRS = tr_SS - 2.0 * tr_HSS + tr_HSHS
     if not tr_RS > 0:
         kappa = 0.0
         dof = float(n_eq - P)
     else:
         kappa = rss / tr_RS
         dof = tr_RS ** 2 / tr_RSRS if tr_RSRS > 0 else float(n_eq - P)
-    cov_col = kappa * (G_inv @ AtSA @ G_inv)
+    cov_col = kappa * (Gt @ M @ Gt)
     cov_col = 0.5 * (cov_col + cov_col.T)
 
     # Fit statistics in time-domain units: the RMS of the residual in the band
@@ -302,7 +335,7 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
     r2 = 1.0 - rss / yss if yss > 0 else float("nan")
     n_eff = dof + P
     pse = s_band2 * (1.0 + 2.0 * P / n_eff)
-    Xp = _stacked(A_c[:, :p])
+    Xp = np.vstack(Xr)
     norms = np.sqrt(np.sum(Xp * Xp, axis=0))
     Xn = Xp / norms
     corr = Xn.T @ Xn
