@@ -54,3 +54,14 @@ def test_bad_free_response_setting(flight):
     fl, ac = flight
     with pytest.raises(ConfigError, match="free_response_s"):
         estimate(fl, ac, [_seg(2.0, 6.0)], EstimationSettings(free_response_s=-1.0))
+
+
+def test_manual_segments_fitted_as_given(flight):
+    """--segment / [maneuvers] segments arrive as kind="manual" Segments (manual_segments): never extended."""
+    from fdtool.maneuvers import manual_segments
+
+    fl, ac = flight
+    segs = manual_segments([(2.0, 6.0), (12.0, 15.0)], fl, ac)
+    assert {s.kind for s in segs} == {"manual"}
+    res = estimate(fl, ac, segs, EstimationSettings(methods=("ee",), free_response_s=6.0))
+    assert {r.segments for r in res} <= {((2.0, 6.0), (12.0, 15.0)), ((2.0, 6.0),), ((12.0, 15.0),)}

@@ -33,7 +33,8 @@ def sample_flights() -> list[tuple[Path, Path, dict]]:
             name = truth.get("aircraft")
             name = name.get("name") if isinstance(name, dict) else name
             cands = [c for c, ac in configs.items() if ac.name == name]
-            # several configs of one aircraft (f4.toml, f4_failure.toml): the one named like the log
+            # several aircraft configs of one aircraft name: the one named like the log
+            # (configs/<flight id>.toml may also be an analysis-settings file: see analysis_settings)
             cands.sort(key=lambda c: (not log.name.startswith(c.stem), c.stem != log.name.split("_")[0], c.name))
             path = cands[0] if cands else None
         if path is not None:
