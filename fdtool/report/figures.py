@@ -7,17 +7,22 @@ product, the figures the evidence.
 
 Figures are drawn under :data:`REPORT_STYLE`: a title whose position is fixed
 spares matplotlib a layout pass over every tick label of every axes, which was a
-third of the drawing time of a report.
+third of the drawing time of a report.  Drawing is matplotlib's Python and holds
+the interpreter, so the figures of a flight are drawn by two forked processes
+where that is safe (Linux, the main thread of a process that is not itself a
+worker; see :func:`figure_processes`); the PNG bytes are the same either way.
 """
 
 from __future__ import annotations
 
 import base64
 import io
+import multiprocessing as mp
 import re
+import threading
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import matplotlib
 
@@ -82,7 +87,57 @@ def history_of(result: Any) -> Any:
     return None
 
 
-def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100) -> list[ReportFigure]:
+#: the figure makers of the flight being drawn: forked workers inherit them (closures cannot be pickled)
+_MAKERS: list[Callable[[], Any]] = []
+
+
+def _render(i: int, dpi: int) -> tuple[bytes | None, str]:
+    """PNG of ``_MAKERS[i]``, or ``(None, reason)`` when the figure cannot be drawn."""
+    try:
+        with warnings.catch_warnings(), matplotlib.rc_context(REPORT_STYLE):
+            warnings.simplefilter("ignore")  # matplotlib layout chatter is not a data warning
+            return _png(_MAKERS[i](), dpi), ""
+    except Exception as e:
+        plt.close("all")
+        return None, f"{type(e).__name__}: {e}"
+
+
+def figure_processes(requested: int | None = None, n_figures: int = 2) -> int:
+    """How many processes draw a report's figures.
+
+    ``requested`` when given (1 = in this process); otherwise 2 when the machine has
+    two cores or more, the platform forks, and this is the main thread of a process
+    that is not itself a worker (a batch runs flights in parallel already, and forking
+    from a threaded or worker process is not safe); else 1.
+    """
+    if requested is not None:
+        return max(1, min(int(requested), n_figures))
+    import os
+
+    if (n_figures < 2 or (os.cpu_count() or 1) < 2 or "fork" not in mp.get_all_start_methods()
+            or mp.parent_process() is not None or threading.current_thread() is not threading.main_thread()):
+        return 1
+    return 2
+
+
+def _render_all(makers: Sequence[Callable[[], Any]], dpi: int, processes: int) -> list[tuple[bytes | None, str]]:
+    global _MAKERS
+    _MAKERS = list(makers)
+    try:
+        if processes > 1:
+            try:
+                with mp.get_context("fork").Pool(processes) as pool:
+                    return pool.starmap(_render, [(i, dpi) for i in range(len(_MAKERS))], chunksize=1)
+            except (OSError, ValueError) as e:  # no fork here after all: draw them in this process
+                warnings.warn(f"figures drawn in one process ({type(e).__name__}: {e})", DataQualityWarning,
+                              stacklevel=3)
+        return [_render(i, dpi) for i in range(len(_MAKERS))]
+    finally:
+        _MAKERS = []
+
+
+def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
+                 processes: int | None = None) -> list[ReportFigure]:
     """All figures of one flight.
 
     Parameters
@@ -93,6 +148,8 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
         The simulator's truth (``derivatives`` by name) to draw beside the estimates.
     dpi : int
         Resolution, dots per inch.
+    processes : int, optional
+        Processes drawing the figures (default: :func:`figure_processes`).
     """
     from ..plotting.compat import plot_compat, plot_compat_residuals
     from ..plotting.estimation import plot_estimates, plot_fit
@@ -100,20 +157,13 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
     from ..plotting.timeline import plot_timeline
     from .truth import comparable_truth
 
-    figs: list[ReportFigure] = []
+    specs: list[tuple[str, str, str, str]] = []
+    makers: list[Callable[[], Any]] = []
     truth_d = comparable_truth(truth, (n for r in outcome.results for n in r.table.names))
 
     def add(name: str, title: str, caption: str, section: str, make: Callable[[], Any]) -> None:
-        try:
-            with warnings.catch_warnings(), matplotlib.rc_context(REPORT_STYLE):
-                warnings.simplefilter("ignore")  # matplotlib layout chatter is not a data warning
-                fig = make()
-                png = _png(fig, dpi)
-            figs.append(ReportFigure(_safe(name), title, caption, png, section))
-        except Exception as e:
-            plt.close("all")
-            warnings.warn(f"figure {name} could not be drawn: {type(e).__name__}: {e}", DataQualityWarning,
-                          stacklevel=2)
+        specs.append((_safe(name), title, caption, section))
+        makers.append(make)
 
     flight, segs = outcome.flight, list(outcome.segments)
     if flight is not None:
@@ -165,4 +215,11 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
             f"Estimates of the recursive Fourier transform as data accumulate{where}, with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
             "history", lambda h=h, tr=tr: plot_estimate_history(h, tr))
+    figs: list[ReportFigure] = []
+    for (name, title, caption, section), (png, why) in zip(
+            specs, _render_all(makers, dpi, figure_processes(processes, len(makers)))):
+        if png is None:
+            warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
+        else:
+            figs.append(ReportFigure(name, title, caption, png, section))
     return figs
