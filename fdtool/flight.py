@@ -314,9 +314,21 @@ class FlightData:
     def slice(self, t_start: float, t_end: float) -> "FlightData":
         """Samples with ``t_start <= t <= t_end`` (s) of every channel."""
         out = []
+        # channels of a resampled flight share one time array: find the span once per array,
+        # by bisection when it is in order (a view, no copy: slicing a long flight into its
+        # maneuvers was a scan of every channel per maneuver)
+        spans: dict[int, slice | np.ndarray] = {}
         for c in self:
-            m = (c.time >= t_start) & (c.time <= t_end)
-            out.append(c.replace(time=c.time[m], values=c.values[m]))
+            key = id(c.time)
+            if key not in spans:
+                t = c.time
+                if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
+                    spans[key] = slice(int(np.searchsorted(t, t_start, side="left")),
+                                       int(np.searchsorted(t, t_end, side="right")))
+                else:
+                    spans[key] = (t >= t_start) & (t <= t_end)
+            sel = spans[key]
+            out.append(c.replace(time=c.time[sel], values=c.values[sel]))
         return FlightData(out, self._meta, self._history)
 
     def resample(

@@ -20,7 +20,8 @@ referred to the start of the record.
 
 from __future__ import annotations
 
-from typing import Sequence
+import functools
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -38,12 +39,34 @@ END_CORRECTIONS = ("cubic", "trapezoid", "none", "zoh")
 _THETA_SERIES = 0.05 if np.finfo(np.longdouble).eps < 1e-17 else 0.2
 
 
+#: end-correction weights by frequency grid: every segment of a fit shares its grid θ = ωΔt
+_WEIGHTS_CACHE: dict[tuple[str, bytes], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _cached(kind: str, theta: np.ndarray, make: Any) -> tuple[np.ndarray, np.ndarray]:
+    th = np.ascontiguousarray(theta, dtype=np.float64)
+    key = (kind, th.tobytes())
+    hit = _WEIGHTS_CACHE.get(key)
+    if hit is None:
+        W, alpha = make(th)
+        W.flags.writeable = False
+        alpha.flags.writeable = False
+        if len(_WEIGHTS_CACHE) >= 32:  # a handful of grids per run; keep it bounded
+            _WEIGHTS_CACHE.clear()
+        hit = _WEIGHTS_CACHE[key] = (W, alpha)
+    return hit
+
+
 def _cubic_weights(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``W(θ)`` and ``α₀..α₃(θ)`` of Numerical Recipes eq. 13.9.14 (kernel e^{+iωt}).
 
     Returns ``W`` (real, shape ``theta.shape``) and ``alpha`` (complex, shape
-    ``(4,) + theta.shape``).
+    ``(4,) + theta.shape``), read-only: they are computed once per frequency grid.
     """
+    return _cached("cubic", theta, _cubic_weights_of)
+
+
+def _cubic_weights_of(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     th = np.asarray(theta, dtype=np.float64)
     W = np.empty(th.shape)
     alpha = np.empty((4,) + th.shape, dtype=complex)
@@ -116,15 +139,21 @@ def _is_uniform(f: np.ndarray) -> bool:
     return bool(np.all(d > 0) and np.allclose(d, d[0], rtol=1e-9, atol=0.0))
 
 
+@functools.lru_cache(maxsize=64)
+def _czt_plan(n: int, m: int, w: complex, a: complex) -> Any:
+    """A chirp-z transform plan (its chirp and FFT sizes), shared by the segments of equal length."""
+    from scipy.signal import CZT
+
+    return CZT(n, m=m, w=w, a=a)
+
+
 def _discrete_sum(x: np.ndarray, theta: np.ndarray, method: str) -> np.ndarray:
     """``S_k = Σ_n x_n e^{−jθ_k n}`` for the columns of ``x`` (N, p) -> (M, p)."""
     n = x.shape[0]
     if method == "chirpz" and theta.size >= 2 and _is_uniform(theta):
-        from scipy.signal import czt
-
         d = theta[1] - theta[0]
         # czt evaluates Σ x_n z_k^{-n} on z_k = a w^{-k}: a = e^{jθ₀}, w = e^{-j dθ}.
-        return czt(x, m=theta.size, w=np.exp(-1j * d), a=np.exp(1j * theta[0]), axis=0)
+        return _czt_plan(n, theta.size, complex(np.exp(-1j * d)), complex(np.exp(1j * theta[0])))(x, axis=0)
     # Direct evaluation, in chunks of samples so that the (M, chunk) kernel stays small.
     out = np.zeros((theta.size, x.shape[1]), dtype=complex)
     chunk = max(1, min(n, 2_000_000 // max(theta.size, 1)))
