@@ -317,18 +317,19 @@ class FlightData:
         # channels of a resampled flight share one time array: find the span once per array,
         # by bisection when it is in order (a view, no copy: slicing a long flight into its
         # maneuvers was a scan of every channel per maneuver)
-        spans: dict[int, slice | np.ndarray] = {}
+        spans: dict[int, tuple[slice | np.ndarray, np.ndarray]] = {}
         for c in self:
             key = id(c.time)
             if key not in spans:
                 t = c.time
                 if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
-                    spans[key] = slice(int(np.searchsorted(t, t_start, side="left")),
-                                       int(np.searchsorted(t, t_end, side="right")))
+                    sel: slice | np.ndarray = slice(int(np.searchsorted(t, t_start, side="left")),
+                                                    int(np.searchsorted(t, t_end, side="right")))
                 else:
-                    spans[key] = (t >= t_start) & (t <= t_end)
-            sel = spans[key]
-            out.append(c.replace(time=c.time[sel], values=c.values[sel]))
+                    sel = (t >= t_start) & (t <= t_end)
+                spans[key] = (sel, _freeze(t[sel]))  # one time array for the channels that shared one
+            sel, t_new = spans[key]
+            out.append(c.replace(time=t_new, values=c.values[sel]))
         return FlightData(out, self._meta, self._history)
 
     def resample(

@@ -20,6 +20,7 @@ leaves nothing half-written.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import time
@@ -455,9 +456,6 @@ def process_flight(
         results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
         if not results:
             raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
-        if any(r.method == "fd" for r in results) and settings.report.figures:
-            results, notes = timed("history", estimate_histories, flight, ac, results, settings)
-            collected.extend(f"history: {n}" for n in notes)
         out.results = tuple(results)
         for r in results:
             collected.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
@@ -479,8 +477,11 @@ def process_flight(
                 out.timings["total"] = time.perf_counter() - t_all
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
+                    # the estimate histories are computed in the figure jobs (they are drawn, not tabulated),
+                    # so they share the figure processes
                     write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
-                                         report_started=t0)
+                                         report_started=t0,
+                                         history=functools.partial(estimate_history, flight, ac, settings=settings))
                 extra = [f"report: {w.message}" for w in caught]
                 if extra:
                     # figure-level problems are recorded but do not fail the flight
@@ -512,21 +513,29 @@ HISTORY_MAX_UPDATES = 80
 HISTORY_MAX_SPAN_S = 300.0
 
 
-def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
-                       settings: Settings) -> tuple[list[Any], list[str]]:
-    """Recursive frequency-domain estimate histories (seed 000 eqs. 13-14) for the ``fd`` results.
+def history_span(result: Any) -> tuple[float, float]:
+    """Span (s) of a result's estimate history: from its first maneuver to its last, at most
+    :data:`HISTORY_MAX_SPAN_S`."""
+    t0 = min(float(s[0]) for s in result.segments)
+    return t0, min(max(float(s[1]) for s in result.segments), t0 + HISTORY_MAX_SPAN_S)
 
-    For each frequency-domain result the recursive Fourier transform is run over
-    the span from the first to the last maneuver the fit used (one continuous
-    record, at most :data:`HISTORY_MAX_SPAN_S`), with the same regressors and frequencies,
-    and the history (:class:`fdtool.estimation.recursive.EstimateHistory`) is put
-    in the result's ``extra["history"]``.  A history that cannot be computed is a
-    note, never a failed flight (the batch estimates stand on their own).
+
+def estimate_history(flight: Any, aircraft: AircraftConfig, result: Any, settings: Settings) -> Any:
+    """Recursive frequency-domain estimate history (seed 000 eqs. 13-14) of one ``fd`` result.
+
+    The recursive Fourier transform runs over :func:`history_span` (one continuous
+    record: each maneuver adds its information as it comes, as in the seed) with
+    the result's regressors and frequencies, updated at most :data:`HISTORY_MAX_UPDATES`
+    times.
 
     Returns
     -------
-    (list of EstimationResult, list of str)
-        The results (copies with histories) and the notes.
+    fdtool.estimation.recursive.EstimateHistory
+
+    Raises
+    ------
+    FdtoolError
+        The result is not a frequency-domain fit, or the record cannot be transformed.
     """
     import numpy as np
 
@@ -535,29 +544,43 @@ def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[
     from .estimation.models import regressor_signal, resolve_models
     from .estimation.recursive import recursive_fd
 
+    if result.method != "fd" or not result.segments or not result.regressors:
+        raise EstimationError(f"{result.model} ({result.method}): no frequency-domain fit to follow")
     es = settings.estimation
+    spec = resolve_models((result.model,), aircraft.extra)[0]
+    data = segment_coefficients(flight, aircraft, [history_span(result)], es.smoothing)[0]
+    X = np.column_stack([regressor_signal(spec, g, data) for g in result.regressors])
+    y, ydot = est_api._fd_output(spec, data)
+    freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)
+    freqs = freqs[(freqs > 0) & (freqs < 0.5 / data.dt)]
+    every = max(HISTORY_UPDATE_EVERY, int(np.ceil(X.shape[0] / HISTORY_MAX_UPDATES)))
+    return recursive_fd(X, y, data.dt, freqs, list(result.table.names), update_every=every, y_dot_of=ydot,
+                        model=result.model, units=list(result.table.units), confidence=es.confidence,
+                        cov_type=es.cov_type, t0=float(data.time[0]))
+
+
+def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
+                       settings: Settings) -> tuple[list[Any], list[str]]:
+    """:func:`estimate_history` of every ``fd`` result, put in its ``extra["history"]`` (for notebooks;
+    the report computes them while drawing their figures).
+
+    A history that cannot be computed is a note, never an error (the batch estimates
+    stand on their own).
+
+    Returns
+    -------
+    (list of EstimationResult, list of str)
+        The results (copies with histories) and the notes.
+    """
     out, notes = [], []
     for r in results:
         if r.method != "fd" or not r.segments or not r.regressors:
             out.append(r)
             continue
         try:
-            spec = resolve_models((r.model,), aircraft.extra)[0]
-            # one continuous record from the first to the last maneuver of the fit (seed 000 runs the
-            # recursion over the whole record): each maneuver adds its information as it comes
-            t0 = min(float(s[0]) for s in r.segments)
-            seg = (t0, min(max(float(s[1]) for s in r.segments), t0 + HISTORY_MAX_SPAN_S))
-            data = segment_coefficients(flight, aircraft, [seg], es.smoothing)[0]
-            X = np.column_stack([regressor_signal(spec, g, data) for g in r.regressors])
-            y, ydot = est_api._fd_output(spec, data)
-            freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)
-            freqs = freqs[(freqs > 0) & (freqs < 0.5 / data.dt)]
-            every = max(HISTORY_UPDATE_EVERY, int(np.ceil(X.shape[0] / HISTORY_MAX_UPDATES)))
-            hist = recursive_fd(X, y, data.dt, freqs, list(r.table.names), update_every=every,
-                                y_dot_of=ydot, model=r.model, units=list(r.table.units), confidence=es.confidence,
-                                cov_type=es.cov_type, t0=float(data.time[0]))
+            hist = estimate_history(flight, aircraft, r, settings)
             out.append(dataclasses.replace(r, extra={**dict(r.extra), "history": hist,
-                                                     "history_segment": (float(seg[0]), float(seg[1]))}))
+                                                     "history_segment": history_span(r)}))
         except Exception as e:  # a missing piece of the estimation package or a too-short maneuver
             notes.append(f"{r.model} (fd): estimate history not computed ({type(e).__name__}: {_one_line(e)})")
             out.append(r)

@@ -439,12 +439,11 @@ def estimate(
     if not specs:
         raise EstimationError("no model to fit: the segments excite neither axis (no control or rate motion); "
                               "name models in estimation.models")
-    results: list[EstimationResult] = []
-    for spec in specs:
+    def fit(spec: ModelSpec) -> list[EstimationResult]:
         used = [d for d, a in zip(datas, seg_axes) if spec.axis in a]
         if not used:
             if not explicit:
-                continue
+                return []
             used = list(datas)  # a model the user asked for is fitted on every segment
         try:
             for d in used:
@@ -453,7 +452,7 @@ def estimate(
             if explicit:
                 raise EstimationError(f"model {spec.name!r}: {e}") from None
             warnings.warn(f"model {spec.name!r} skipped: {e}", DataQualityWarning, stacklevel=2)
-            continue
+            return []
         ee = fit_equation_error(spec, used, settings)
         fd = None
         if "fd" in settings.methods:
@@ -468,10 +467,9 @@ def estimate(
                 ee = dataclasses.replace(ee, warnings=tuple(ee.warnings) + (msg,))
             if fd is not None and "ee" in settings.methods:
                 ee, fd = compare_methods(ee, fd)
-        if "ee" in settings.methods:
-            results.append(ee)
-        if fd is not None:
-            results.append(fd)
+        return ([ee] if "ee" in settings.methods else []) + ([fd] if fd is not None else [])
+
+    results: list[EstimationResult] = [r for spec in specs for r in fit(spec)]
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
     return results

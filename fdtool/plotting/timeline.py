@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 #: rating -> face colour of the segment band
@@ -31,7 +32,7 @@ MAX_POINTS = 4000
 
 
 #: most maneuver labels on the top panel
-MAX_LABELS = 30
+MAX_LABELS = 20
 
 
 def envelope(t: np.ndarray, v: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
@@ -102,9 +103,16 @@ def plot_timeline(flight: Any, segments: Sequence[Any] = (), ax: Any = None,
         for c in chans:
             ch = flight[c]
             a.plot(*envelope(ch.time, ch.values * k), lw=0.8, label=c)
-        for i, s in enumerate(segs):
+        # one collection of bands per rating colour (x in s, y over the whole panel): a long
+        # flight's hundreds of maneuvers as separate patches took seconds to draw
+        bands: dict[str, list[list[tuple[float, float]]]] = {}
+        for s in segs:
             col = RATING_COLOURS.get(str(s.get("rating")), "#7f7f7f")
-            a.axvspan(float(s["t_start"]), float(s["t_end"]), color=col, alpha=0.15, lw=0)
+            t0, t1 = float(s["t_start"]), float(s["t_end"])
+            bands.setdefault(col, []).append([(t0, 0.0), (t1, 0.0), (t1, 1.0), (t0, 1.0)])
+        for col, verts in bands.items():
+            a.add_collection(PolyCollection(verts, facecolors=col, alpha=0.15, linewidths=0,
+                                            transform=a.get_xaxis_transform()), autolim=False)
         a.set_ylabel(f"{title}\n[{unit}]", fontsize=8)
         a.legend(loc="upper right", fontsize=7, ncol=len(chans))
         a.grid(True, lw=0.3)
@@ -116,7 +124,8 @@ def plot_timeline(flight: Any, segments: Sequence[Any] = (), ax: Any = None,
     for i, s in enumerate(segs):
         if i % every:
             continue
-        top.text(0.5 * (float(s["t_start"]) + float(s["t_end"])), ylim[1], f"#{i} {s.get('kind', '')}",
+        text = f"#{i}" if len(segs) > MAX_LABELS else f"#{i} {s.get('kind', '')}"  # long flights: numbers only
+        top.text(0.5 * (float(s["t_start"]) + float(s["t_end"])), ylim[1], text,
                  ha="center", va="bottom", fontsize=7)
     axes[-1].set_xlabel("time from flight start [s]")
     fig.suptitle("Time histories (bands: maneuvers; green good, orange usable, red poor)", fontsize=10)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from ..io.atomic import atomic_write_bytes, atomic_write_text
 from .tables import (
@@ -53,7 +53,8 @@ def compat_dict(compat: Any) -> dict[str, Any]:
 
 
 def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircraft: Any,
-                         truth: Mapping[str, Any] | None = None, report_started: float | None = None) -> list[Path]:
+                         truth: Mapping[str, Any] | None = None, report_started: float | None = None,
+                         history: Callable[[Any], Any] | None = None) -> list[Path]:
     """Write all outputs of a successful flight into ``folder``.
 
     Parameters
@@ -69,6 +70,10 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         Simulator truth, shown beside the estimates.
     report_started : float, optional
         ``time.perf_counter()`` when reporting began (for the timing in outcome.json).
+    history : callable, optional
+        ``history(result)`` -> estimate history of a frequency-domain result, for the
+        history figures (computed in the figure jobs); results that carry one in
+        ``extra["history"]`` use it.
 
     Returns
     -------
@@ -91,7 +96,7 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
     ]
     rep = settings.report
     # figures=false also leaves them out of the HTML (a quick report for batches of many flights)
-    figs = make_figures(outcome, truth=truth, dpi=rep.dpi) if rep.figures else []
+    figs = make_figures(outcome, truth=truth, dpi=rep.dpi, history=history) if rep.figures else []
     if rep.figures:
         for f in figs:
             written.append(atomic_write_bytes(folder / "figures" / f.name, f.png))

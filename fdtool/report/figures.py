@@ -9,20 +9,18 @@ Figures are drawn under :data:`REPORT_STYLE`: a title whose position is fixed
 spares matplotlib a layout pass over every tick label of every axes, which was a
 third of the drawing time of a report.  Drawing is matplotlib's Python and holds
 the interpreter, so the figures of a flight are drawn by two forked processes
-where that is safe (Linux, the main thread of a process that is not itself a
-worker; see :func:`figure_processes`); the PNG bytes are the same either way.
+where that is safe (:mod:`fdtool.parallel`); the PNG bytes are the same either way.
 """
 
 from __future__ import annotations
 
 import base64
+import functools
 import io
-import multiprocessing as mp
 import re
-import threading
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping
 
 import matplotlib
 
@@ -30,6 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..errors import DataQualityWarning  # noqa: E402
+from ..parallel import fork_map  # noqa: E402
 
 #: matplotlib settings of every report figure (see the module notes)
 REPORT_STYLE = {"axes.titley": 1.0, "axes.titlepad": 4.0}
@@ -87,57 +86,19 @@ def history_of(result: Any) -> Any:
     return None
 
 
-#: the figure makers of the flight being drawn: forked workers inherit them (closures cannot be pickled)
-_MAKERS: list[Callable[[], Any]] = []
-
-
-def _render(i: int, dpi: int) -> tuple[bytes | None, str]:
-    """PNG of ``_MAKERS[i]``, or ``(None, reason)`` when the figure cannot be drawn."""
+def _render(make: Callable[[], Any], dpi: int) -> tuple[bytes | None, str]:
+    """PNG of the figure ``make()`` draws, or ``(None, reason)`` when it cannot be drawn."""
     try:
         with warnings.catch_warnings(), matplotlib.rc_context(REPORT_STYLE):
             warnings.simplefilter("ignore")  # matplotlib layout chatter is not a data warning
-            return _png(_MAKERS[i](), dpi), ""
+            return _png(make(), dpi), ""
     except Exception as e:
         plt.close("all")
         return None, f"{type(e).__name__}: {e}"
 
 
-def figure_processes(requested: int | None = None, n_figures: int = 2) -> int:
-    """How many processes draw a report's figures.
-
-    ``requested`` when given (1 = in this process); otherwise 2 when the machine has
-    two cores or more, the platform forks, and this is the main thread of a process
-    that is not itself a worker (a batch runs flights in parallel already, and forking
-    from a threaded or worker process is not safe); else 1.
-    """
-    if requested is not None:
-        return max(1, min(int(requested), n_figures))
-    import os
-
-    if (n_figures < 2 or (os.cpu_count() or 1) < 2 or "fork" not in mp.get_all_start_methods()
-            or mp.parent_process() is not None or threading.current_thread() is not threading.main_thread()):
-        return 1
-    return 2
-
-
-def _render_all(makers: Sequence[Callable[[], Any]], dpi: int, processes: int) -> list[tuple[bytes | None, str]]:
-    global _MAKERS
-    _MAKERS = list(makers)
-    try:
-        if processes > 1:
-            try:
-                with mp.get_context("fork").Pool(processes) as pool:
-                    return pool.starmap(_render, [(i, dpi) for i in range(len(_MAKERS))], chunksize=1)
-            except (OSError, ValueError) as e:  # no fork here after all: draw them in this process
-                warnings.warn(f"figures drawn in one process ({type(e).__name__}: {e})", DataQualityWarning,
-                              stacklevel=3)
-        return [_render(i, dpi) for i in range(len(_MAKERS))]
-    finally:
-        _MAKERS = []
-
-
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
-                 processes: int | None = None) -> list[ReportFigure]:
+                 processes: int | None = None, history: Callable[[Any], Any] | None = None) -> list[ReportFigure]:
     """All figures of one flight.
 
     Parameters
@@ -149,7 +110,11 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
     dpi : int
         Resolution, dots per inch.
     processes : int, optional
-        Processes drawing the figures (default: :func:`figure_processes`).
+        Processes drawing the figures (default: :func:`fdtool.parallel.local_processes`).
+    history : callable, optional
+        ``history(result)`` -> the estimate history of a frequency-domain result
+        (:func:`fdtool.pipeline.estimate_history`), computed in the figure's job; a
+        result's own ``extra["history"]`` is used when it has one.
     """
     from ..plotting.compat import plot_compat, plot_compat_residuals
     from ..plotting.estimation import plot_estimates, plot_fit
@@ -206,18 +171,19 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
                     "derivatives", lambda r=r: plot_fit(r))
     for r in outcome.results:
         h = history_of(r)
-        if h is None:
+        if h is None and (history is None or r.method != "fd" or not r.segments or not r.regressors):
             continue
-        tr = {n: truth_d[n] for n in h.names if n in truth_d} or None
-        seg = (getattr(r, "extra", None) or {}).get("history_segment")
-        where = f" from {seg[0]:.1f} s to {seg[1]:.1f} s (the maneuvers of the fit and what lies between)" if seg else ""
+        tr = {n: truth_d[n] for n in r.table.names if n in truth_d} or None
+        draw = (lambda h=h, tr=tr: plot_estimate_history(h, tr)) if h is not None else \
+            (lambda r=r, tr=tr: plot_estimate_history(history(r), tr))
         add(f"history_{r.model}_{r.method}.png", f"{r.model}: recursive frequency-domain estimate histories ± σ",
-            f"Estimates of the recursive Fourier transform as data accumulate{where}, with ±σ bands "
+            "Estimates of the recursive Fourier transform as data accumulate, from the first maneuver of the "
+            "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", lambda h=h, tr=tr: plot_estimate_history(h, tr))
+            "history", draw)
     figs: list[ReportFigure] = []
-    for (name, title, caption, section), (png, why) in zip(
-            specs, _render_all(makers, dpi, figure_processes(processes, len(makers)))):
+    pngs = fork_map(functools.partial(_render, dpi=dpi), makers, processes)
+    for (name, title, caption, section), (png, why) in zip(specs, pngs):
         if png is None:
             warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
         else:

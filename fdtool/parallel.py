@@ -1,0 +1,108 @@
+"""Both cores for one flight: independent jobs of a stage run in forked processes.
+
+A flight's models, its maneuvers' coefficients and its report figures are
+independent pieces of work, and most of their time is spent in Python (matplotlib,
+small numpy operations) that holds the interpreter, so threads do not help.
+:func:`fork_map` runs them in forked processes, which inherit the data (no
+pickling of the inputs, closures allowed) and send back only the results.
+
+It is used only where that is safe and useful (:func:`local_processes`): Linux
+(fork), the main thread, a process that is not itself a worker (a batch already
+runs one flight per core), two cores or more.  Everywhere else the jobs run in
+this process, one after the other.  The results, their order and the warnings
+the jobs raise (re-issued here, in job order) are the same either way, so the
+numbers never depend on how they were computed.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import threading
+import warnings
+from typing import Any, Callable, Sequence, TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: the function and items of the running map: forked workers inherit them
+_JOB: tuple[Callable[[Any], Any], Sequence[Any]] | None = None
+
+
+def local_processes(requested: int | None = None, n_jobs: int = 2) -> int:
+    """How many processes :func:`fork_map` uses for ``n_jobs`` jobs.
+
+    ``requested`` when given (1 = this process); otherwise 2 when the machine has
+    two cores or more, the platform forks, and this is the main thread of a process
+    that is not itself a worker; else 1.
+    """
+    if requested is not None:
+        return max(1, min(int(requested), max(n_jobs, 1)))
+    if (n_jobs < 2 or (os.cpu_count() or 1) < 2 or "fork" not in mp.get_all_start_methods()
+            or mp.parent_process() is not None or threading.current_thread() is not threading.main_thread()):
+        return 1
+    return 2
+
+
+def _run(i: int) -> tuple[str, Any, list[tuple[type, str]]]:
+    """Job ``i``: ``("ok", result, warnings)`` or ``("error", exception, warnings)``."""
+    assert _JOB is not None
+    fn, items = _JOB
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            out: tuple[str, Any] = ("ok", fn(items[i]))
+        except Exception as e:  # handed to the caller, which raises it in job order
+            out = ("error", e)
+    return out[0], out[1], [(w.category, str(w.message)) for w in caught]
+
+
+def fork_map(fn: Callable[[T], R], items: Sequence[T], processes: int | None = None) -> list[R]:
+    """``[fn(x) for x in items]``, in forked processes where :func:`local_processes` allows.
+
+    Parameters
+    ----------
+    fn : callable
+        Pure function of one item (a closure is fine: workers are forked).  Its
+        result must be picklable.
+    items : sequence
+        Inputs, one job each.
+    processes : int, optional
+        Processes (default :func:`local_processes`).
+
+    Returns
+    -------
+    list
+        The results in the order of ``items``.
+
+    Raises
+    ------
+    Exception
+        The first job's exception (in job order), after re-issuing the warnings of
+        the jobs before it.
+    """
+    global _JOB
+    items = list(items)
+    procs = local_processes(processes, len(items))
+    prev = _JOB
+    _JOB = (fn, items)
+    try:
+        outs = None
+        if procs > 1:
+            try:
+                with mp.get_context("fork").Pool(procs) as pool:
+                    outs = pool.map(_run, range(len(items)), chunksize=1)
+            except OSError:  # no processes to be had: the same work here
+                outs = None
+        if outs is None:
+            outs = [_run(i) for i in range(len(items))]
+    finally:
+        _JOB = prev
+    results: list[R] = []
+    for kind, value, caught in outs:
+        for category, message in caught:
+            warnings.warn(message, category, stacklevel=2)
+        if kind == "error":
+            raise value
+        results.append(value)
+    return results
