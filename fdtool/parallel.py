@@ -57,6 +57,66 @@ def _run(i: int) -> tuple[str, Any, list[tuple[type, str]]]:
     return out[0], out[1], [(w.category, str(w.message)) for w in caught]
 
 
+class Pending:
+    """Jobs started by :func:`fork_start`; :meth:`get` waits for their results."""
+
+    def __init__(self, fn: Callable[[Any], Any], items: Sequence[Any], processes: int) -> None:
+        self._fn, self._items = fn, list(items)
+        self._pool: Any = None
+        self._async: Any = None
+        if processes >= 1:  # 0: not here (see fork_start)
+            global _JOB
+            prev, _JOB = _JOB, (self._fn, self._items)
+            try:
+                # the workers are forked here, with the jobs in their memory
+                self._pool = mp.get_context("fork").Pool(max(1, min(processes, len(self._items))))
+                self._async = self._pool.map_async(_run, range(len(self._items)), chunksize=1)
+            except OSError:
+                self._pool = None
+            finally:
+                _JOB = prev
+
+    def get(self) -> list[Any]:
+        """The results in job order (computed here now when no process could be started)."""
+        if self._async is None:
+            return fork_map(self._fn, self._items, processes=1)
+        try:
+            outs = self._async.get()
+        finally:
+            self.cancel()
+        return _collect(outs)
+
+    def cancel(self) -> None:
+        """Stop the workers (results not wanted any more)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+
+def fork_start(fn: Callable[[T], R], items: Sequence[T], processes: int = 1) -> Pending:
+    """Start ``fn`` on ``items`` in ``processes`` forked workers and return at once.
+
+    For work whose inputs are ready before the caller's next stage is done (the
+    report's time histories while the derivatives are estimated): the caller goes
+    on in this process, the workers use the other core.  Where forking is not
+    safe (:func:`local_processes`) nothing starts now and :meth:`Pending.get`
+    computes the results in this process.
+    """
+    return Pending(fn, items, processes if local_processes(None, 2) > 1 else 0)
+
+
+def _collect(outs: Sequence[tuple[str, Any, list[tuple[type, str]]]]) -> list[Any]:
+    results: list[Any] = []
+    for kind, value, caught in outs:
+        for category, message in caught:
+            warnings.warn(message, category, stacklevel=3)
+        if kind == "error":
+            raise value
+        results.append(value)
+    return results
+
+
 def fork_map(fn: Callable[[T], R], items: Sequence[T], processes: int | None = None) -> list[R]:
     """``[fn(x) for x in items]``, in forked processes where :func:`local_processes` allows.
 
@@ -98,11 +158,4 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], processes: int | None = N
             outs = [_run(i) for i in range(len(items))]
     finally:
         _JOB = prev
-    results: list[R] = []
-    for kind, value, caught in outs:
-        for category, message in caught:
-            warnings.warn(message, category, stacklevel=2)
-        if kind == "error":
-            raise value
-        results.append(value)
-    return results
+    return _collect(outs)

@@ -392,6 +392,7 @@ def process_flight(
         return _stage(name, module, attr)
 
     t_all = time.perf_counter()
+    early: Any = None  # the flight's figures, once started
     try:
         ac = timed("aircraft", load_aircraft, aircraft)
         out.aircraft = ac.name
@@ -452,6 +453,12 @@ def process_flight(
             elif settings.compat.apply and getattr(compat, "corrected", None) is not None:
                 flight = compat.corrected
 
+        if dest is not None and settings.report.figures:
+            # the flight's own figures need no estimate: a forked worker draws them on the other core
+            # while this one estimates (fdtool.parallel; drawn later, here, where forking is not safe)
+            from .report.figures import start_flight_figures
+
+            early = start_flight_figures(flight, segments, compat, settings.report.dpi)
         estimate = need("estimation", "fdtool.estimation", "estimate")
         results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
         if not results:
@@ -481,7 +488,9 @@ def process_flight(
                     # so they share the figure processes
                     write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
                                          report_started=t0,
-                                         history=functools.partial(estimate_history, flight, ac, settings=settings))
+                                         history=functools.partial(estimate_history, flight, ac, settings=settings),
+                                         early=early)
+                early = None
                 extra = [f"report: {w.message}" for w in caught]
                 if extra:
                     # figure-level problems are recorded but do not fail the flight
@@ -490,10 +499,14 @@ def process_flight(
 
                     write_outcome(out, tmp)
     except FdtoolError as e:
+        if early is not None:
+            early.cancel()
         out.status, out.error, out.error_type, out.stage = "failed", _one_line(e), type(e).__name__, stage
         out.warnings = _uniq(collected)
         out.out_dir, out.results = "", ()
     except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
+        if early is not None:
+            early.cancel()
         tb = traceback.extract_tb(e.__traceback__)
         where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
         out.status, out.error_type, out.stage = "failed", type(e).__name__, stage
@@ -507,7 +520,7 @@ def process_flight(
 #: samples between updates of the recursive estimate histories (0.25 s at 100 Hz), at least
 HISTORY_UPDATE_EVERY = 25
 #: most updates of one history (a plot shows no more; each update is one small least-squares solve)
-HISTORY_MAX_UPDATES = 80
+HISTORY_MAX_UPDATES = 60
 #: longest span of a history, s from the first maneuver: on long flights the estimates have long
 #: settled by then, and the cost of every update grows with the record
 HISTORY_MAX_SPAN_S = 300.0
@@ -615,9 +628,10 @@ def _summary(raw: Any, flight: Any, ac: AircraftConfig, segments: Sequence[Any],
         "start_time_ns": raw.meta.get("start_time_ns"),
     }
     # mean flight condition over the maneuvers used: what campaign plots put on the x axis
-    mask = np.zeros(flight.time.size, dtype=bool)
+    t = flight.time  # once: the property checks the time base on every access
+    mask = np.zeros(t.size, dtype=bool)
     for seg in usable:
-        mask |= (flight.time >= seg.t_start) & (flight.time <= seg.t_end)
+        mask[np.searchsorted(t, seg.t_start, side="left"):np.searchsorted(t, seg.t_end, side="right")] = True
     if not mask.any():
         mask[:] = True
     cond = {}

@@ -54,7 +54,7 @@ def compat_dict(compat: Any) -> dict[str, Any]:
 
 def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircraft: Any,
                          truth: Mapping[str, Any] | None = None, report_started: float | None = None,
-                         history: Callable[[Any], Any] | None = None) -> list[Path]:
+                         history: Callable[[Any], Any] | None = None, early: Any = None) -> list[Path]:
     """Write all outputs of a successful flight into ``folder``.
 
     Parameters
@@ -74,6 +74,8 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         ``history(result)`` -> estimate history of a frequency-domain result, for the
         history figures (computed in the figure jobs); results that carry one in
         ``extra["history"]`` use it.
+    early : EarlyFigures, optional
+        The flight's own figures, started earlier (:func:`fdtool.report.figures.start_flight_figures`).
 
     Returns
     -------
@@ -96,7 +98,7 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
     ]
     rep = settings.report
     # figures=false also leaves them out of the HTML (a quick report for batches of many flights)
-    figs = make_figures(outcome, truth=truth, dpi=rep.dpi, history=history) if rep.figures else []
+    figs = make_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early) if rep.figures else []
     if rep.figures:
         for f in figs:
             written.append(atomic_write_bytes(folder / "figures" / f.name, f.png))

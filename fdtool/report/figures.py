@@ -20,7 +20,7 @@ import io
 import re
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import matplotlib
 
@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..errors import DataQualityWarning  # noqa: E402
-from ..parallel import fork_map  # noqa: E402
+from ..parallel import fork_map, fork_start  # noqa: E402
 
 #: matplotlib settings of every report figure (see the module notes)
 REPORT_STYLE = {"axes.titley": 1.0, "axes.titlepad": 4.0}
@@ -97,8 +97,61 @@ def _render(make: Callable[[], Any], dpi: int) -> tuple[bytes | None, str]:
         return None, f"{type(e).__name__}: {e}"
 
 
+def _flight_figures(flight: Any, segs: Sequence[Any], compat: Any) -> list[tuple[tuple[str, str, str, str],
+                                                                            Callable[[], Any]]]:
+    """The figures of the flight itself (time histories, data compatibility): ``((name, title, caption,
+    section), make)`` each.  They need no estimate, so they can be drawn while estimation runs."""
+    from ..plotting.compat import plot_compat, plot_compat_residuals
+    from ..plotting.timeline import plot_timeline
+
+    out: list[tuple[tuple[str, str, str, str], Callable[[], Any]]] = []
+    if flight is not None:
+        out.append((("timeline.png", "Time histories with maneuvers marked",
+                     "Controls, air data, rates, attitude, airspeed and specific forces of the analysed "
+                     "(corrected) flight; shaded bands are the maneuvers, coloured by rating (numbers as in the "
+                     "maneuver table).", "maneuvers"), lambda: plot_timeline(flight, segs)))
+    if compat is not None:
+        out.append((("compat_reconstruction.png", "Data compatibility: measured versus reconstructed",
+                     "Air data and attitude measured and reconstructed from the kinematic equations with the "
+                     "estimated instrument errors, over the maneuvers fitted.", "compat"),
+                    lambda: plot_compat(compat)))
+        out.append((("compat_residuals.png", "Data compatibility: residuals",
+                     "Measured minus reconstructed outputs; with the instrument errors removed they should be "
+                     "noise.", "compat"), lambda: plot_compat_residuals(compat)))
+    return out
+
+
+class EarlyFigures:
+    """The flight's own figures, being drawn in a forked worker (:func:`start_flight_figures`)."""
+
+    def __init__(self, flight: Any, segments: Sequence[Any], compat: Any, dpi: int) -> None:
+        jobs = _flight_figures(flight, list(segments), compat)
+        self._specs = [spec for spec, _ in jobs]
+        self._pending = fork_start(functools.partial(_render, dpi=dpi), [make for _, make in jobs])
+
+    def get(self) -> tuple[list[tuple[str, str, str, str]], list[tuple[bytes | None, str]]]:
+        """``(specs, pngs)`` of the figures (waits for the worker)."""
+        return self._specs, self._pending.get()
+
+    def cancel(self) -> None:
+        """Stop drawing (the flight failed)."""
+        self._pending.cancel()
+
+
+def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi: int = 100) -> EarlyFigures:
+    """Start drawing the time-history and compatibility figures in a forked worker and return at once.
+
+    The pipeline calls this once the flight is corrected and its maneuvers found, then
+    estimates the derivatives on this core while the worker draws; :func:`make_figures`
+    collects the images (``early=``).  Where forking is not safe they are drawn when
+    collected, in this process.
+    """
+    return EarlyFigures(flight, segments, compat, dpi)
+
+
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
-                 processes: int | None = None, history: Callable[[Any], Any] | None = None) -> list[ReportFigure]:
+                 processes: int | None = None, history: Callable[[Any], Any] | None = None,
+                 early: "EarlyFigures | None" = None) -> list[ReportFigure]:
     """All figures of one flight.
 
     Parameters
@@ -115,11 +168,12 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
         ``history(result)`` -> the estimate history of a frequency-domain result
         (:func:`fdtool.pipeline.estimate_history`), computed in the figure's job; a
         result's own ``extra["history"]`` is used when it has one.
+    early : EarlyFigures, optional
+        The time-history and compatibility figures, started by :func:`start_flight_figures`
+        while the derivatives were being estimated.
     """
-    from ..plotting.compat import plot_compat, plot_compat_residuals
     from ..plotting.estimation import plot_estimates, plot_fit
     from ..plotting.frequency import plot_estimate_history, plot_fd_fit
-    from ..plotting.timeline import plot_timeline
     from .truth import comparable_truth
 
     specs: list[tuple[str, str, str, str]] = []
@@ -130,21 +184,9 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
         specs.append((_safe(name), title, caption, section))
         makers.append(make)
 
-    flight, segs = outcome.flight, list(outcome.segments)
-    if flight is not None:
-        add("timeline.png", "Time histories with maneuvers marked",
-            "Controls, air data, rates, attitude, airspeed and specific forces of the analysed (corrected) "
-            "flight; shaded bands are the maneuvers, coloured by rating (numbers as in the maneuver table).",
-            "maneuvers", lambda: plot_timeline(flight, segs))
-
-    if outcome.compat is not None:
-        add("compat_reconstruction.png", "Data compatibility: measured versus reconstructed",
-            "Air data and attitude measured and reconstructed from the kinematic equations with the "
-            "estimated instrument errors, over the maneuvers fitted.",
-            "compat", lambda: plot_compat(outcome.compat))
-        add("compat_residuals.png", "Data compatibility: residuals",
-            "Measured minus reconstructed outputs; with the instrument errors removed they should be noise.",
-            "compat", lambda: plot_compat_residuals(outcome.compat))
+    if early is None:
+        for spec, make in _flight_figures(outcome.flight, list(outcome.segments), outcome.compat):
+            add(*spec, make)
 
     by_model: dict[str, list[Any]] = {}
     for r in outcome.results:
@@ -183,6 +225,9 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
             "history", draw)
     figs: list[ReportFigure] = []
     pngs = fork_map(functools.partial(_render, dpi=dpi), makers, processes)
+    if early is not None:
+        e_specs, e_pngs = early.get()
+        specs, pngs = list(e_specs) + specs, list(e_pngs) + pngs
     for (name, title, caption, section), (png, why) in zip(specs, pngs):
         if png is None:
             warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)

@@ -176,3 +176,14 @@ def test_timeline_envelope_keeps_every_peak():
     assert np.all(np.isin(te, t))  # points of the signal, not interpolations
     short_t, short_v = envelope(t[:100], v[:100])
     assert short_t.size == 100
+
+
+def test_figures_are_the_same_bytes_drawn_here_or_in_forked_processes():
+    from fdtool.report.figures import start_flight_figures
+
+    o = _outcome([ols_result(), ols_result(method="fd")])
+    here = make_figures(o, processes=1)
+    forked = make_figures(o, processes=2)
+    early = make_figures(o, processes=2, early=start_flight_figures(o.flight, o.segments, o.compat))
+    assert [f.name for f in here] == [f.name for f in forked] == [f.name for f in early]
+    assert [f.png for f in here] == [f.png for f in forked] == [f.png for f in early]

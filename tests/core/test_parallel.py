@@ -1,0 +1,61 @@
+"""fdtool.parallel: forked jobs give the results, order, warnings and errors of a plain loop."""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import pytest
+
+from fdtool.errors import DataQualityWarning, EstimationError
+from fdtool.parallel import fork_map, fork_start, local_processes
+
+
+def _job(x: int) -> tuple[int, int]:
+    if x == 3:
+        warnings.warn(f"job {x} warns", DataQualityWarning, stacklevel=2)
+    return x * x, os.getpid()
+
+
+def test_results_in_order_and_the_same_as_a_loop() -> None:
+    items = list(range(9))
+    with pytest.warns(DataQualityWarning):
+        serial = fork_map(_job, items, processes=1)
+    with pytest.warns(DataQualityWarning):
+        forked = fork_map(_job, items, processes=2)
+    assert [r for r, _ in serial] == [r for r, _ in forked] == [x * x for x in items]
+    assert {pid for _, pid in serial} == {os.getpid()}
+    if local_processes(None, 9) > 1:
+        assert os.getpid() not in {pid for _, pid in forked}  # it did run elsewhere
+
+
+@pytest.mark.parametrize("processes", [1, 2])
+def test_warnings_reissued_and_first_error_raised(processes: int) -> None:
+    captured = {"x": 10}
+
+    def job(x: int) -> int:  # a closure: fine, the workers are forked
+        if x == 2:
+            warnings.warn("two", DataQualityWarning, stacklevel=2)
+        if x >= 4:
+            raise EstimationError(f"bad {x}")
+        return x + captured["x"]
+
+    with pytest.warns(DataQualityWarning, match="two"):
+        assert fork_map(job, [0, 1, 2, 3], processes=processes) == [10, 11, 12, 13]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(EstimationError, match="bad 4"):
+            fork_map(job, [0, 2, 4, 5], processes=processes)
+
+
+def test_fork_start_returns_at_once_and_get_waits() -> None:
+    pending = fork_start(_job, [1, 2, 3])
+    with pytest.warns(DataQualityWarning, match="job 3 warns"):
+        assert [r for r, _ in pending.get()] == [1, 4, 9]
+    cancelled = fork_start(_job, [5, 6])
+    cancelled.cancel()  # a failed flight: the workers go, nothing is left running
+
+
+def test_no_processes_inside_a_worker() -> None:
+    inner = fork_map(lambda _: local_processes(None, 4), [0, 1], processes=2)
+    assert inner == [1, 1]
