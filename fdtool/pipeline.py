@@ -416,6 +416,10 @@ def process_flight(
         rate = _analysis_rate(mapped, settings, REQUIRED_CHANNELS)
         flight = timed("resample", mapped.resample, rate, method=settings.resample.method,
                        band_hz=settings.resample.band_hz)
+        # the log as read and as mapped are not needed any more: free them (an hour at 100 Hz is
+        # gigabytes, and the report's forked workers would carry them)
+        logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
+        del raw, mapped
 
         # maneuvers first, then data compatibility on them: the kinematic fit needs the excitation
         # the maneuvers give (instrument errors are not identifiable from trim), its cost grows with
@@ -468,7 +472,7 @@ def process_flight(
             collected.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
         out.compat = compat
         out.flight = flight
-        out.summary = _summary(raw, flight, ac, segments, usable, results, rate)
+        out.summary = _summary(logged, flight, ac, segments, usable, results, rate)
         out.status = "ok"
         out.warnings = _uniq(collected)
 
@@ -610,7 +614,15 @@ def _one_line(e: Any) -> str:
     return " ".join(str(e).split())
 
 
-def _summary(raw: Any, flight: Any, ac: AircraftConfig, segments: Sequence[Any], usable: Sequence[Any],
+@dataclass(frozen=True)
+class _Logged:
+    """What the summary needs of the log as read."""
+
+    meta: dict[str, Any]
+    n_channels: int
+
+
+def _summary(raw: _Logged, flight: Any, ac: AircraftConfig, segments: Sequence[Any], usable: Sequence[Any],
              results: Sequence[Any], rate: float) -> dict[str, Any]:
     """Short facts about the flight for the report and the campaign summary."""
     import numpy as np
@@ -620,7 +632,7 @@ def _summary(raw: Any, flight: Any, ac: AircraftConfig, segments: Sequence[Any],
         "duration_s": float(flight.duration),
         "rate_hz": float(rate),
         "samples": int(flight.time.size),
-        "channels_logged": len(raw),
+        "channels_logged": raw.n_channels,
         "channels": sorted(flight.names),
         "maneuvers": len(segments),
         "maneuvers_used": len(usable),
