@@ -257,7 +257,8 @@ class FlightData:
         if t0.size < 2:
             return True
         dt = np.diff(t0)
-        return bool(np.allclose(dt, dt[0], rtol=1e-6, atol=1e-9))
+        # np.allclose(dt, dt[0], rtol=1e-6, atol=1e-9), without its overhead (called per maneuver)
+        return bool(np.max(np.abs(dt - dt[0])) <= 1e-9 + 1e-6 * abs(dt[0]))
 
     @property
     def time(self) -> np.ndarray:

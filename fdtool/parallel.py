@@ -94,16 +94,17 @@ class Pending:
             self._pool = None
 
 
-def fork_start(fn: Callable[[T], R], items: Sequence[T], processes: int = 1) -> Pending:
-    """Start ``fn`` on ``items`` in ``processes`` forked workers and return at once.
+def fork_start(fn: Callable[[T], R], items: Sequence[T], workers: int = 1) -> Pending:
+    """Start ``fn`` on ``items`` in ``workers`` forked processes and return at once.
 
-    For work whose inputs are ready before the caller's next stage is done (the
-    report's time histories while the derivatives are estimated): the caller goes
-    on in this process, the workers use the other core.  Where forking is not
-    safe (:func:`local_processes`) nothing starts now and :meth:`Pending.get`
-    computes the results in this process.
+    For work whose inputs are ready before the caller's next step is done (the
+    report's time histories while the derivatives are estimated, its figures while
+    the tables are written): the caller goes on in this process, the workers use
+    the other core.  With ``workers=0``, or where forking is not safe
+    (:func:`local_processes`), nothing starts now and :meth:`Pending.get` computes
+    the results in this process.
     """
-    return Pending(fn, items, processes if local_processes(None, 2) > 1 else 0)
+    return Pending(fn, items, workers if workers > 0 and local_processes(None, 2) > 1 else 0)
 
 
 def _collect(outs: Sequence[tuple[str, Any, list[tuple[type, str]]]]) -> list[Any]:

@@ -136,7 +136,7 @@ def _is_uniform(f: np.ndarray) -> bool:
     if f.size < 3:
         return True
     d = np.diff(f)
-    return bool(np.all(d > 0) and np.allclose(d, d[0], rtol=1e-9, atol=0.0))
+    return bool(np.all(d > 0) and np.max(np.abs(d - d[0])) <= 1e-9 * abs(d[0]))
 
 
 @functools.lru_cache(maxsize=64)

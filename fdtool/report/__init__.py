@@ -82,11 +82,27 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
     list of Path
         The files written.
     """
-    from .figures import make_figures
-    from .html import flight_report_context, render_flight_report
+    from .figures import start_figures
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    rep = settings.report
+    # figures=false also leaves them out of the HTML (a quick report for batches of many flights);
+    # they are drawn in the background while the tables are written
+    started = start_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early) if rep.figures else None
+    try:
+        return _write_all(outcome, folder, settings, aircraft, truth, report_started, started)
+    except BaseException:
+        if started is not None:
+            started.cancel()
+        raise
+
+
+def _write_all(outcome: Any, folder: Path, settings: Any, aircraft: Any, truth: Mapping[str, Any] | None,
+               report_started: float | None, started: Any) -> list[Path]:
+    from .html import figures_by_section, flight_report_context, render_flight_report
+
+    rep = settings.report
     prov = provenance(outcome)
     written = [
         atomic_write_text(folder / "derivatives.csv", derivatives_csv(outcome.results)),
@@ -96,14 +112,14 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         atomic_write_text(folder / "maneuvers.csv", maneuvers_csv(outcome.segments)),
         atomic_write_text(folder / "compat.json", dumps_json(compat_dict(outcome.compat))),
     ]
-    rep = settings.report
-    # figures=false also leaves them out of the HTML (a quick report for batches of many flights)
-    figs = make_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early) if rep.figures else []
+    # the report's tables and text while the figures are still being drawn
+    ctx = flight_report_context(outcome, settings, aircraft, [], truth) if rep.html else None
+    figs = started.get() if started is not None else []
     if rep.figures:
         for f in figs:
             written.append(atomic_write_bytes(folder / "figures" / f.name, f.png))
-    if rep.html:
-        ctx = flight_report_context(outcome, settings, aircraft, figs, truth)
+    if ctx is not None:
+        ctx["figures"] = figures_by_section(figs)
         written.append(atomic_write_text(folder / "report.html", render_flight_report(ctx)))
     if report_started is not None:
         outcome.timings["report"] = time.perf_counter() - report_started

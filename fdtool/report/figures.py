@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..errors import DataQualityWarning  # noqa: E402
-from ..parallel import fork_map, fork_start  # noqa: E402
+from ..parallel import fork_start, local_processes  # noqa: E402
 
 #: matplotlib settings of every report figure (see the module notes)
 REPORT_STYLE = {"axes.titley": 1.0, "axes.titlepad": 4.0}
@@ -127,7 +127,7 @@ class EarlyFigures:
     def __init__(self, flight: Any, segments: Sequence[Any], compat: Any, dpi: int) -> None:
         jobs = _flight_figures(flight, list(segments), compat)
         self._specs = [spec for spec, _ in jobs]
-        self._pending = fork_start(functools.partial(_render, dpi=dpi), [make for _, make in jobs])
+        self._pending = fork_start(functools.partial(_render, dpi=dpi), [make for _, make in jobs], workers=1)
 
     def get(self) -> tuple[list[tuple[str, str, str, str]], list[tuple[bytes | None, str]]]:
         """``(specs, pngs)`` of the figures (waits for the worker)."""
@@ -152,7 +152,41 @@ def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi:
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                  processes: int | None = None, history: Callable[[Any], Any] | None = None,
                  early: "EarlyFigures | None" = None) -> list[ReportFigure]:
-    """All figures of one flight.
+    """All figures of one flight (:func:`start_figures`, then waiting for them)."""
+    return start_figures(outcome, truth, dpi, processes, history, early).get()
+
+
+class StartedFigures:
+    """Figures being drawn (:func:`start_figures`); :meth:`get` waits for them."""
+
+    def __init__(self, specs: list[tuple[str, str, str, str]], pending: Any, early: "EarlyFigures | None") -> None:
+        self._specs, self._pending, self._early = specs, pending, early
+
+    def cancel(self) -> None:
+        """Stop drawing (the outputs are not wanted any more)."""
+        self._pending.cancel()
+        if self._early is not None:
+            self._early.cancel()
+
+    def get(self) -> list[ReportFigure]:
+        """The figures, in report order; one that could not be drawn is a warning."""
+        specs, pngs = self._specs, self._pending.get()
+        if self._early is not None:
+            e_specs, e_pngs = self._early.get()
+            specs, pngs = list(e_specs) + specs, list(e_pngs) + list(pngs)
+        figs: list[ReportFigure] = []
+        for (name, title, caption, section), (png, why) in zip(specs, pngs):
+            if png is None:
+                warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
+            else:
+                figs.append(ReportFigure(name, title, caption, png, section))
+        return figs
+
+
+def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
+                  processes: int | None = None, history: Callable[[Any], Any] | None = None,
+                  early: "EarlyFigures | None" = None) -> StartedFigures:
+    """Start drawing all figures of one flight and return at once (the caller writes the tables meanwhile).
 
     Parameters
     ----------
@@ -223,14 +257,7 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
             "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
             "history", draw)
-    figs: list[ReportFigure] = []
-    pngs = fork_map(functools.partial(_render, dpi=dpi), makers, processes)
-    if early is not None:
-        e_specs, e_pngs = early.get()
-        specs, pngs = list(e_specs) + specs, list(e_pngs) + pngs
-    for (name, title, caption, section), (png, why) in zip(specs, pngs):
-        if png is None:
-            warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
-        else:
-            figs.append(ReportFigure(name, title, caption, png, section))
-    return figs
+    n = local_processes(processes, len(makers))
+    # two background workers where that is safe; otherwise drawn in this process when collected
+    return StartedFigures(specs, fork_start(functools.partial(_render, dpi=dpi), makers,
+                                            workers=n if n > 1 else 0), early)

@@ -151,8 +151,7 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
         "compat_resid": compat_resid,
         "compat_enabled": outcome.compat is not None,
         "warnings": list(outcome.warnings),
-        "figures": {sec: [f for f in figures if f.section == sec]
-                    for sec in ("maneuvers", "compat", "derivatives", "history")},
+        "figures": figures_by_section(figures),
         "history": history,
         "has_truth": bool(truth_d),
         "n_parameters": sum(1 for m in models for row in m["rows"] if not row["bias"]),
@@ -161,6 +160,11 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
         "n_truth": len(covered),
         "fdtool_version": __version__,
     }
+
+
+def figures_by_section(figures: Sequence[Any]) -> dict[str, list[Any]]:
+    """The report's figures grouped by the section they belong to (the context's ``figures``)."""
+    return {sec: [f for f in figures if f.section == sec] for sec in ("maneuvers", "compat", "derivatives", "history")}
 
 
 def render_flight_report(context: Mapping[str, Any]) -> str:
