@@ -89,7 +89,8 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
     rep = settings.report
     # figures=false also leaves them out of the HTML (a quick report for batches of many flights);
     # they are drawn in the background while the tables are written
-    started = start_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early) if rep.figures else None
+    started = (start_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early,
+                             chord_m=getattr(aircraft, "chord_m", None)) if rep.figures else None)
     try:
         return _write_all(outcome, folder, settings, aircraft, truth, report_started, started)
     except BaseException:

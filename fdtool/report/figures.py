@@ -151,9 +151,9 @@ def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi:
 
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                  processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                 early: "EarlyFigures | None" = None) -> list[ReportFigure]:
+                 early: "EarlyFigures | None" = None, chord_m: float | None = None) -> list[ReportFigure]:
     """All figures of one flight (:func:`start_figures`, then waiting for them)."""
-    return start_figures(outcome, truth, dpi, processes, history, early).get()
+    return start_figures(outcome, truth, dpi, processes, history, early, chord_m).get()
 
 
 class StartedFigures:
@@ -185,7 +185,7 @@ class StartedFigures:
 
 def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                   processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                  early: "EarlyFigures | None" = None) -> StartedFigures:
+                  early: "EarlyFigures | None" = None, chord_m: float | None = None) -> StartedFigures:
     """Start drawing all figures of one flight and return at once (the caller writes the tables meanwhile).
 
     Parameters
@@ -205,6 +205,8 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
     early : EarlyFigures, optional
         The time-history and compatibility figures, started by :func:`start_flight_figures`
         while the derivatives were being estimated.
+    chord_m : float, optional
+        Mean aerodynamic chord, m, for the truth's α̇ folding (:func:`fdtool.report.truth.comparable_truth`).
     """
     from ..plotting.estimation import plot_estimates, plot_fit
     from ..plotting.frequency import plot_estimate_history, plot_fd_fit
@@ -212,7 +214,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
 
     specs: list[tuple[str, str, str, str]] = []
     makers: list[Callable[[], Any]] = []
-    truth_d = comparable_truth(truth, (n for r in outcome.results for n in r.table.names))
+    truth_d = comparable_truth(truth, (n for r in outcome.results for n in r.table.names), chord_m)
 
     def add(name: str, title: str, caption: str, section: str, make: Callable[[], Any]) -> None:
         specs.append((_safe(name), title, caption, section))

@@ -94,7 +94,7 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
     from .truth import comparable_truth
 
     results = list(outcome.results)
-    truth_d = comparable_truth(truth, (n for r in results for n in r.table.names))
+    truth_d = comparable_truth(truth, (n for r in results for n in r.table.names), getattr(aircraft, "chord_m", None))
     models: list[dict[str, Any]] = []
     for r in results:
         all_rows = derivative_rows([r], truth_d)

@@ -72,9 +72,18 @@ def _truth_after_failure(truth: dict) -> dict:
     return post
 
 
-def _check_truth(fid: str, d: Path, truth: dict, known: dict[str, str]) -> None:
+def _chord(fid: str) -> float | None:
+    """The chord of the flight's aircraft config (for the truth's α̇ folding), m."""
+    from fdtool.aircraft import AircraftConfig
+    from tests.pipeline.conftest import sample_flights
+
+    cfg = {log.name.split(".")[0]: c for log, c, _ in sample_flights()}.get(fid)
+    return AircraftConfig.from_toml(cfg).chord_m if cfg else None
+
+
+def _check_truth(fid: str, d: Path, truth: dict, known: dict[str, str], chord_m: float | None = None) -> None:
     tab = pd.read_csv(d / "derivatives.csv")
-    true = comparable_truth(truth, tab["parameter"])
+    true = comparable_truth(truth, tab["parameter"], chord_m)
     poor = _poorly_determined(d)
     checked, inside, bad = 0, 0, []
     for rec in tab.to_dict(orient="records"):
@@ -100,7 +109,9 @@ def test_estimates_agree_with_truth(identified, identified_with_settings, fid):
     analysis settings (``configs/<flight id>.toml``: the flight after the failure, the stabilator
     sides as separate regressors) against the truth's post-failure derivatives."""
     d, log, truth, code = identified[fid]
+    chord = _chord(fid)
     if truth.get("failures"):
+        chord = None  # the truth's dimensional α̇ row is the one before the failure
         assert fid in identified_with_settings, \
             f"{fid}: a failure flight needs its analysis settings configs/{fid}.toml (post-failure split models)"
         d, log, truth, code = identified_with_settings[fid]
@@ -108,7 +119,7 @@ def test_estimates_agree_with_truth(identified, identified_with_settings, fid):
         truth = _truth_after_failure(truth)
         fitted = set(pd.read_csv(d / "derivatives.csv")["parameter"])
         assert {"Cm_de_right", "CL_de_right", "Cl_de_right"} <= fitted, "the split models were not fitted"
-    _check_truth(fid, d, truth, KNOWN.get(fid, {}))
+    _check_truth(fid, d, truth, KNOWN.get(fid, {}), chord)
 
 
 def test_identical_tables_on_rerun(identified, tmp_path: Path):

@@ -187,3 +187,22 @@ def test_figures_are_the_same_bytes_drawn_here_or_in_forked_processes():
     early = make_figures(o, processes=2, early=start_flight_figures(o.flight, o.segments, o.compat))
     assert [f.name for f in here] == [f.name for f in forked] == [f.name for f in early]
     assert [f.png for f in here] == [f.png for f in forked] == [f.png for f in early]
+
+
+def test_truth_folds_alphadot_through_the_whole_alphadot_equation():
+    """Without an α̇ regressor a model estimates C_x + C_α̇ (c̄/2V) Z_x for every regressor x (and
+    C_q + C_α̇ Z_q): with the chord the truth is folded that way, without it only into C_q."""
+    from fdtool.report.truth import comparable_truth
+
+    truth = {"derivatives": {"Cm_alpha": -0.4, "Cm_q": -2.7, "Cm_de": -0.58, "Cm_alphadot": -1.3},
+             "dimensional": {"Z_alpha": -0.534, "Z_q": 0.9966, "Z_de": -0.0565},
+             "flight_condition": {"V_mps": 267.0}}
+    fitted = ["Cm_alpha", "Cm_q", "Cm_de", "Cm_0"]
+    k = 4.877 / (2 * 267.0)
+    full = comparable_truth(truth, fitted, chord_m=4.877)
+    assert full["Cm_alpha"] == pytest.approx(-0.4 - 1.3 * k * -0.534)
+    assert full["Cm_q"] == pytest.approx(-2.7 - 1.3 * 0.9966)
+    assert full["Cm_de"] == pytest.approx(-0.58 - 1.3 * k * -0.0565)
+    short = comparable_truth(truth, fitted)
+    assert short["Cm_alpha"] == -0.4 and short["Cm_q"] == pytest.approx(-4.0)
+    assert comparable_truth(truth, fitted + ["Cm_alphadot"], chord_m=4.877)["Cm_alpha"] == -0.4
