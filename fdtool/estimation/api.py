@@ -29,7 +29,7 @@ from ..flight import FlightData
 from ..settings import EstimationSettings
 from .coefficients import CoefficientData, segment_coefficients, segment_range
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
-from .ols import ols_segments, stack_segments
+from .ols import ols_segments, segment_slices, stack_segments
 from .results import DerivativeTable, EstimationResult
 from .stepwise import stepwise
 
@@ -190,9 +190,7 @@ def fit_equation_error(
     # the structured fit: a long flight's hundreds of per-maneuver biases never form a matrix
     fit = ols_segments(Xs, zs, intercept=spec.intercept)
     z = np.concatenate([np.asarray(zk, dtype=float).ravel() for zk in zs])
-    npar = len(regs) + nb
-    bounds = np.concatenate([[0], np.cumsum([len(zk) for zk in zs])])
-    slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    slices = segment_slices([len(zk) for zk in zs])
     names = [spec.parameter(r) for r in regs]
     names += _bias_names(spec, nb) if nb else []
     units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
@@ -210,7 +208,7 @@ def fit_equation_error(
         # parameter's effective number of independent samples is N_eff = N (σ_conv/σ_col)²;
         # its variance is scaled by N_eff/(N_eff − n), and the intervals use Student t
         # with the effective degrees of freedom of the least determined parameter.
-        # (npar: regressors and biases, counted above)
+        npar = len(regs) + nb  # regressors and biases
         ratio = fit.stderr_colored * k / np.where(fit.stderr_conventional > 0, fit.stderr_conventional, 1.0)
         neff = np.minimum(fit.n / np.maximum(ratio, 1.0) ** 2, float(fit.n))
         k = k * np.sqrt(neff / np.maximum(neff - npar, 1.0))
@@ -439,11 +437,12 @@ def estimate(
     if not specs:
         raise EstimationError("no model to fit: the segments excite neither axis (no control or rate motion); "
                               "name models in estimation.models")
-    def fit(spec: ModelSpec) -> list[EstimationResult]:
+    results: list[EstimationResult] = []
+    for spec in specs:
         used = [d for d, a in zip(datas, seg_axes) if spec.axis in a]
         if not used:
             if not explicit:
-                return []
+                continue
             used = list(datas)  # a model the user asked for is fitted on every segment
         try:
             for d in used:
@@ -452,7 +451,7 @@ def estimate(
             if explicit:
                 raise EstimationError(f"model {spec.name!r}: {e}") from None
             warnings.warn(f"model {spec.name!r} skipped: {e}", DataQualityWarning, stacklevel=2)
-            return []
+            continue
         ee = fit_equation_error(spec, used, settings)
         fd = None
         if "fd" in settings.methods:
@@ -467,9 +466,10 @@ def estimate(
                 ee = dataclasses.replace(ee, warnings=tuple(ee.warnings) + (msg,))
             if fd is not None and "ee" in settings.methods:
                 ee, fd = compare_methods(ee, fd)
-        return ([ee] if "ee" in settings.methods else []) + ([fd] if fd is not None else [])
-
-    results: list[EstimationResult] = [r for spec in specs for r in fit(spec)]
+        if "ee" in settings.methods:
+            results.append(ee)
+        if fd is not None:
+            results.append(fd)
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
     return results

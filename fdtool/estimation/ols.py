@@ -214,6 +214,24 @@ def _satterthwaite(num: np.ndarray, den: np.ndarray) -> np.ndarray:
         return np.where(den > 0, num**2 / den, np.nan)
 
 
+def _checked_norms(X: np.ndarray, z: np.ndarray, n_params: int) -> np.ndarray:
+    """Column norms of ``X`` after the checks every fit needs (enough samples, finite, no zero column)."""
+    if z.size <= n_params:
+        raise EstimationError(f"{z.size} samples are not enough to estimate {n_params} parameters")
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(z))):
+        raise EstimationError("regressors or output contain NaN or inf")
+    norms = np.linalg.norm(X, axis=0)
+    if np.any(norms == 0):
+        raise EstimationError(f"regressor column(s) {list(np.flatnonzero(norms == 0))} are identically zero")
+    return norms
+
+
+def segment_slices(lengths: Sequence[int]) -> list[slice]:
+    """Rows of each segment in the stacked records (segments of ``lengths`` samples, in order)."""
+    ends = np.cumsum(np.asarray(lengths, dtype=int))
+    return [slice(int(e - k), int(e)) for e, k in zip(ends, lengths)]
+
+
 def ols(
     X: np.ndarray,
     z: np.ndarray,
@@ -246,13 +264,7 @@ def ols(
     if X.ndim != 2 or X.shape[0] != z.size:
         raise EstimationError(f"regressor matrix of shape {X.shape} does not match {z.size} output samples")
     N, n = X.shape
-    if N <= n:
-        raise EstimationError(f"{N} samples are not enough to estimate {n} parameters")
-    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(z))):
-        raise EstimationError("regressors or output contain NaN or inf")
-    norms = np.linalg.norm(X, axis=0)
-    if np.any(norms == 0):
-        raise EstimationError(f"regressor column(s) {list(np.flatnonzero(norms == 0))} are identically zero")
+    norms = _checked_norms(X, z, n)
     Xs = X / norms
     # Solve on the column-scaled matrix via SVD: accurate, and gives the condition number.
     U, sv, Vt = np.linalg.svd(Xs, full_matrices=False)
@@ -313,7 +325,7 @@ def stack_segments(
     if not Xs:
         raise EstimationError("no segments to fit")
     n = np.asarray(Xs[0]).shape[1] if np.asarray(Xs[0]).ndim == 2 else 0
-    rows, out_z, slices, start = [], [], [], 0
+    rows, out_z = [], []
     K = len(Xs)
     for k, (Xk, zk) in enumerate(zip(Xs, zs)):
         Xk = np.asarray(Xk, dtype=float).reshape(len(zk), n)
@@ -323,9 +335,7 @@ def stack_segments(
             Xk = np.hstack([Xk, b])
         rows.append(Xk)
         out_z.append(np.asarray(zk, dtype=float))
-        slices.append(slice(start, start + len(zk)))
-        start += len(zk)
-    return np.vstack(rows), np.concatenate(out_z), slices
+    return np.vstack(rows), np.concatenate(out_z), segment_slices([len(zk) for zk in zs])
 
 
 def ols_segments(Xs: Sequence[np.ndarray], zs: Sequence[np.ndarray], intercept: bool = True) -> OLSFit:
@@ -371,17 +381,10 @@ def ols_segments(Xs: Sequence[np.ndarray], zs: Sequence[np.ndarray], intercept: 
     N, P = int(Nk.sum()), n + K
     if np.any(Nk == 0):
         raise EstimationError("a segment without samples cannot be fitted")
-    if N <= P:
-        raise EstimationError(f"{N} samples are not enough to estimate {P} parameters")
     X = np.vstack(Xl)
     z = np.concatenate(zl)
-    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(z))):
-        raise EstimationError("regressors or output contain NaN or inf")
-    norms_x = np.linalg.norm(X, axis=0)
-    if np.any(norms_x == 0):
-        raise EstimationError(f"regressor column(s) {list(np.flatnonzero(norms_x == 0))} are identically zero")
-    starts = np.concatenate([[0], np.cumsum(Nk)])
-    slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
+    _checked_norms(X, z, P)
+    slices = segment_slices(Nk)
     xbar = np.array([Xk.mean(axis=0) for Xk in Xl])  # (K, n)
     zbar = np.array([zk.mean() for zk in zl])
     Xw = X - np.repeat(xbar, Nk, axis=0)  # within-segment regressors
