@@ -58,32 +58,38 @@ def _run(i: int) -> tuple[str, Any, list[tuple[type, str]]]:
 
 
 class Pending:
-    """Jobs started by :func:`fork_start`; :meth:`get` waits for their results."""
+    """Jobs started by :func:`fork_start` (or run by :func:`fork_map`); :meth:`get` waits for their results."""
 
     def __init__(self, fn: Callable[[Any], Any], items: Sequence[Any], processes: int) -> None:
+        global _JOB
         self._fn, self._items = fn, list(items)
         self._pool: Any = None
         self._async: Any = None
-        if processes >= 1:  # 0: not here (see fork_start)
-            global _JOB
+        if processes >= 1:  # 0: nothing starts now, get() computes here
             prev, _JOB = _JOB, (self._fn, self._items)
             try:
                 # the workers are forked here, with the jobs in their memory
                 self._pool = mp.get_context("fork").Pool(max(1, min(processes, len(self._items))))
                 self._async = self._pool.map_async(_run, range(len(self._items)), chunksize=1)
-            except OSError:
-                self._pool = None
+            except OSError:  # no processes to be had: the same work here, in get()
+                self.cancel()
             finally:
                 _JOB = prev
 
     def get(self) -> list[Any]:
-        """The results in job order (computed here now when no process could be started)."""
+        """The results in job order (computed here now when no process was started)."""
+        global _JOB
         if self._async is None:
-            return fork_map(self._fn, self._items, processes=1)
-        try:
-            outs = self._async.get()
-        finally:
-            self.cancel()
+            prev, _JOB = _JOB, (self._fn, self._items)
+            try:
+                outs = [_run(i) for i in range(len(self._items))]
+            finally:
+                _JOB = prev
+        else:
+            try:
+                outs = self._async.get()
+            finally:
+                self.cancel()
         return _collect(outs)
 
     def cancel(self) -> None:
@@ -142,21 +148,6 @@ def fork_map(fn: Callable[[T], R], items: Sequence[T], processes: int | None = N
         The first job's exception (in job order), after re-issuing the warnings of
         the jobs before it.
     """
-    global _JOB
     items = list(items)
     procs = local_processes(processes, len(items))
-    prev = _JOB
-    _JOB = (fn, items)
-    try:
-        outs = None
-        if procs > 1:
-            try:
-                with mp.get_context("fork").Pool(procs) as pool:
-                    outs = pool.map(_run, range(len(items)), chunksize=1)
-            except OSError:  # no processes to be had: the same work here
-                outs = None
-        if outs is None:
-            outs = [_run(i) for i in range(len(items))]
-    finally:
-        _JOB = prev
-    return _collect(outs)
+    return Pending(fn, items, procs if procs > 1 else 0).get()

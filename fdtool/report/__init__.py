@@ -74,7 +74,7 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         ``history(result)`` -> estimate history of a frequency-domain result, for the
         history figures (computed in the figure jobs); results that carry one in
         ``extra["history"]`` use it.
-    early : EarlyFigures, optional
+    early : StartedFigures, optional
         The flight's own figures, started earlier (:func:`fdtool.report.figures.start_flight_figures`).
 
     Returns

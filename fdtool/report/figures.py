@@ -121,24 +121,7 @@ def _flight_figures(flight: Any, segs: Sequence[Any], compat: Any) -> list[tuple
     return out
 
 
-class EarlyFigures:
-    """The flight's own figures, being drawn in a forked worker (:func:`start_flight_figures`)."""
-
-    def __init__(self, flight: Any, segments: Sequence[Any], compat: Any, dpi: int) -> None:
-        jobs = _flight_figures(flight, list(segments), compat)
-        self._specs = [spec for spec, _ in jobs]
-        self._pending = fork_start(functools.partial(_render, dpi=dpi), [make for _, make in jobs], workers=1)
-
-    def get(self) -> tuple[list[tuple[str, str, str, str]], list[tuple[bytes | None, str]]]:
-        """``(specs, pngs)`` of the figures (waits for the worker)."""
-        return self._specs, self._pending.get()
-
-    def cancel(self) -> None:
-        """Stop drawing (the flight failed)."""
-        self._pending.cancel()
-
-
-def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi: int = 100) -> EarlyFigures:
+def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi: int = 100) -> "StartedFigures":
     """Start drawing the time-history and compatibility figures in a forked worker and return at once.
 
     The pipeline calls this once the flight is corrected and its maneuvers found, then
@@ -146,12 +129,14 @@ def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi:
     collects the images (``early=``).  Where forking is not safe they are drawn when
     collected, in this process.
     """
-    return EarlyFigures(flight, segments, compat, dpi)
+    jobs = _flight_figures(flight, list(segments), compat)
+    return StartedFigures([spec for spec, _ in jobs],
+                          fork_start(functools.partial(_render, dpi=dpi), [make for _, make in jobs], workers=1))
 
 
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                  processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                 early: "EarlyFigures | None" = None, chord_m: float | None = None) -> list[ReportFigure]:
+                 early: "StartedFigures | None" = None, chord_m: float | None = None) -> list[ReportFigure]:
     """All figures of one flight (:func:`start_figures`, then waiting for them)."""
     return start_figures(outcome, truth, dpi, processes, history, early, chord_m).get()
 
@@ -159,7 +144,8 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
 class StartedFigures:
     """Figures being drawn (:func:`start_figures`); :meth:`get` waits for them."""
 
-    def __init__(self, specs: list[tuple[str, str, str, str]], pending: Any, early: "EarlyFigures | None") -> None:
+    def __init__(self, specs: list[tuple[str, str, str, str]], pending: Any,
+                 early: "StartedFigures | None" = None) -> None:
         self._specs, self._pending, self._early = specs, pending, early
 
     def cancel(self) -> None:
@@ -170,12 +156,9 @@ class StartedFigures:
 
     def get(self) -> list[ReportFigure]:
         """The figures, in report order; one that could not be drawn is a warning."""
-        specs, pngs = self._specs, self._pending.get()
-        if self._early is not None:
-            e_specs, e_pngs = self._early.get()
-            specs, pngs = list(e_specs) + specs, list(e_pngs) + list(pngs)
-        figs: list[ReportFigure] = []
-        for (name, title, caption, section), (png, why) in zip(specs, pngs):
+        # the figures started earlier (the flight's own) come first, as in the report
+        figs: list[ReportFigure] = self._early.get() if self._early is not None else []
+        for (name, title, caption, section), (png, why) in zip(self._specs, self._pending.get()):
             if png is None:
                 warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
             else:
@@ -185,7 +168,7 @@ class StartedFigures:
 
 def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                   processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                  early: "EarlyFigures | None" = None, chord_m: float | None = None) -> StartedFigures:
+                  early: "StartedFigures | None" = None, chord_m: float | None = None) -> StartedFigures:
     """Start drawing all figures of one flight and return at once (the caller writes the tables meanwhile).
 
     Parameters
@@ -202,7 +185,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         ``history(result)`` -> the estimate history of a frequency-domain result
         (:func:`fdtool.pipeline.estimate_history`), computed in the figure's job; a
         result's own ``extra["history"]`` is used when it has one.
-    early : EarlyFigures, optional
+    early : StartedFigures, optional
         The time-history and compatibility figures, started by :func:`start_flight_figures`
         while the derivatives were being estimated.
     chord_m : float, optional
