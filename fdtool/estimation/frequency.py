@@ -196,6 +196,37 @@ def _sigma_blocks(S: np.ndarray, kernels: Sequence[tuple[np.ndarray, np.ndarray]
     return out
 
 
+def _coloured_scale(rss: float, tr_RS: float, tr_RSRS: float, n_eq: int, P: int) -> tuple[float, float]:
+    """Scale κ of the coloured covariance and its effective (Satterthwaite) degrees of freedom.
+
+    ``rss`` is matched to its expectation κ tr(RΣ) (R the residual maker); the dof are
+    tr(RΣ)² / tr(RΣRΣ).
+    """
+    if not tr_RS > 0:
+        return 0.0, float(n_eq - P)
+    return rss / tr_RS, (tr_RS ** 2 / tr_RSRS if tr_RSRS > 0 else float(n_eq - P))
+
+
+def _fit_statistics(freqs_hz: np.ndarray, E: np.ndarray, T: np.ndarray, Y_c: np.ndarray, rss: float,
+                    dof: float, P: int, Xp: np.ndarray) -> dict[str, Any]:
+    """``r2``, ``s``, ``pse``, ``condition_number`` and ``corr`` of a frequency-domain fit.
+
+    ``s`` is in time-domain units: the RMS of the residual in the band (Parseval over
+    both signs of frequency: mean square = 2 Σ |E|²/T Δf); ``Xp`` holds the physical
+    regressors' real equations.
+    """
+    m = freqs_hz.size
+    df = np.gradient(freqs_hz) if m > 1 else np.array([1.0 / float(np.mean(T))])
+    s_band2 = float(np.sum(2.0 * (np.abs(E) ** 2 / T[:, None]) * df[None, :]) / E.shape[0])
+    yss = float(np.sum(np.abs(Y_c) ** 2))
+    r2 = 1.0 - rss / yss if yss > 0 else float("nan")
+    pse = s_band2 * (1.0 + 2.0 * P / (dof + P))
+    Xn = Xp / np.sqrt(np.sum(Xp * Xp, axis=0))
+    svp = np.linalg.svd(Xn, compute_uv=False)
+    return {"r2": r2, "s": float(np.sqrt(s_band2)), "pse": pse, "condition_number": float(svp[0] / svp[-1]),
+            "corr": Xn.T @ Xn}
+
+
 def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
            names: Sequence[str] = ()) -> dict[str, Any]:
     """Least squares over stacked segments with conventional and coloured covariances.
@@ -318,33 +349,13 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
                + float(np.sum(GM * GM.T)))
     tr_RS = tr_S - tr_HS
     tr_RSRS = tr_SS - 2.0 * tr_HSS + tr_HSHS
-    if not tr_RS > 0:
-        kappa = 0.0
-        dof = float(n_eq - P)
-    else:
-        kappa = rss / tr_RS
-        dof = tr_RS ** 2 / tr_RSRS if tr_RSRS > 0 else float(n_eq - P)
+    kappa, dof = _coloured_scale(rss, tr_RS, tr_RSRS, n_eq, P)
     cov_col = kappa * (Gt @ M @ Gt)
     cov_col = 0.5 * (cov_col + cov_col.T)
-
-    # Fit statistics in time-domain units: the RMS of the residual in the band
-    # (Parseval over both signs of frequency: mean square = 2 Σ |E|²/T Δf).
-    df = np.gradient(freqs_hz) if m > 1 else np.array([1.0 / float(np.mean(T))])
-    s_band2 = float(np.sum(2.0 * (np.abs(E) ** 2 / T[:, None]) * df[None, :]) / len(segs))
-    yss = float(np.sum(np.abs(Y_c) ** 2))
-    r2 = 1.0 - rss / yss if yss > 0 else float("nan")
-    n_eff = dof + P
-    pse = s_band2 * (1.0 + 2.0 * P / n_eff)
-    Xp = np.vstack(Xr)
-    norms = np.sqrt(np.sum(Xp * Xp, axis=0))
-    Xn = Xp / norms
-    corr = Xn.T @ Xn
-    svp = np.linalg.svd(Xn, compute_uv=False)
     return {
-        "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed,
-        "s2": s2, "kappa": kappa, "dof": dof, "r2": r2, "s": float(np.sqrt(s_band2)), "pse": pse,
-        "condition_number": float(svp[0] / svp[-1]), "corr": corr, "measured": Y_c, "modelled": model_c,
-        "spectrum": kappa * S, "n_eq": n_eq, "P": P,
+        "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed, "s2": s2,
+        "kappa": kappa, "dof": dof, **_fit_statistics(freqs_hz, E, T, Y_c, rss, dof, P, np.vstack(Xr)),
+        "measured": Y_c, "modelled": model_c, "spectrum": kappa * S, "n_eq": n_eq, "P": P,
     }
 
 

@@ -10,7 +10,9 @@ import pytest
 
 from fdtool.errors import EstimationError
 from fdtool.estimation.frequency import (
+    _coloured_scale,
     _dirichlet_matrices,
+    _fit_statistics,
     _SegmentFT,
     _sigma_blocks,
     _smoothing_weights,
@@ -109,33 +111,13 @@ def solve_dense(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
     GA = G_inv @ AtSA
     tr_RS = tr_S - float(np.trace(GA))
     tr_RSRS = tr_SS - 2.0 * float(np.sum(G_inv * AtSSA)) + float(np.sum(GA * GA.T))
-    if not tr_RS > 0:
-        kappa = 0.0
-        dof = float(n_eq - P)
-    else:
-        kappa = rss / tr_RS
-        dof = tr_RS ** 2 / tr_RSRS if tr_RSRS > 0 else float(n_eq - P)
+    kappa, dof = _coloured_scale(rss, tr_RS, tr_RSRS, n_eq, P)
     cov_col = kappa * (G_inv @ AtSA @ G_inv)
     cov_col = 0.5 * (cov_col + cov_col.T)
-
-    # Fit statistics in time-domain units: the RMS of the residual in the band
-    # (Parseval over both signs of frequency: mean square = 2 Σ |E|²/T Δf).
-    df = np.gradient(freqs_hz) if m > 1 else np.array([1.0 / float(np.mean(T))])
-    s_band2 = float(np.sum(2.0 * (np.abs(E) ** 2 / T[:, None]) * df[None, :]) / len(segs))
-    yss = float(np.sum(np.abs(Y_c) ** 2))
-    r2 = 1.0 - rss / yss if yss > 0 else float("nan")
-    n_eff = dof + P
-    pse = s_band2 * (1.0 + 2.0 * P / n_eff)
-    Xp = _stacked(A_c[:, :p])
-    norms = np.sqrt(np.sum(Xp * Xp, axis=0))
-    Xn = Xp / norms
-    corr = Xn.T @ Xn
-    svp = np.linalg.svd(Xn, compute_uv=False)
     return {
-        "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed,
-        "s2": s2, "kappa": kappa, "dof": dof, "r2": r2, "s": float(np.sqrt(s_band2)), "pse": pse,
-        "condition_number": float(svp[0] / svp[-1]), "corr": corr, "measured": Y_c, "modelled": model_c,
-        "spectrum": kappa * S, "n_eq": n_eq, "P": P,
+        "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed, "s2": s2,
+        "kappa": kappa, "dof": dof, **_fit_statistics(freqs_hz, E, T, Y_c, rss, dof, P, _stacked(A_c[:, :p])),
+        "measured": Y_c, "modelled": model_c, "spectrum": kappa * S, "n_eq": n_eq, "P": P,
     }
 
 
