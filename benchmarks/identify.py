@@ -1,6 +1,6 @@
 """Cost of ``fdtool identify`` on a one-hour 100 Hz flight against reading the file alone.
 
-    python benchmarks/identify.py [--minutes 60] [--rate 100] [--format mcap]
+    python benchmarks/identify.py [--minutes 60] [--rate 100] [--format mcap] [--repeat 3]
 
 Simulates a long flight (F-4, linear model: 60 s blocks of elevator doublet and
 3-2-1-1, aileron and rudder doublets, then trim; 3 % noise; see :func:`long_flight`),
@@ -10,8 +10,9 @@ writes it in the chosen format, then times
 * ``process_flight`` (read, map, resample, compat, maneuver detection on the whole
   flight, estimation on every maneuver, tables, figures, report),
 
-and prints the stage times and the ratio identify / read.  The target of issue 7
-is that the analysis costs no more than reading the file once more (ratio ≤ 2).
+and prints the stage times and the ratio identify / read of each pair (``--repeat``,
+alternated, each identify right after its read) and their median.  The target of
+issue 7 is that the analysis costs no more than reading the file once more (ratio ≤ 2).
 """
 
 from __future__ import annotations
@@ -63,27 +64,36 @@ def main() -> None:
     ap.add_argument("--minutes", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--format", default="mcap", choices=["mcap", "parquet", "csv"])
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="read / identify pairs, alternated; the ratio is their median")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="fdtool-bench-identify-") as tmp:
         root = Path(tmp)
         t0 = time.perf_counter()
         flight = long_flight(args.minutes, args.rate)
         log = write(flight, root / f"long.{args.format}")
-        print(f"simulated and wrote {args.minutes:g} min at {args.rate:g} Hz ({len(flight)} channels, "
+        n_channels = len(flight)
+        del flight
+        print(f"simulated and wrote {args.minutes:g} min at {args.rate:g} Hz ({n_channels} channels, "
               f"{log.stat().st_size / 1e6:.1f} MB {args.format}) in {time.perf_counter() - t0:.1f} s")
-        t0 = time.perf_counter()
-        fdtool.read(log)
-        t_read = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        o = process_flight(log, CFG, Settings(), root / "out")
-        t_id = time.perf_counter() - t0
-        if o.status != "ok":
-            raise SystemExit(f"identify failed: {o.error}")
-        print(f"read alone:     {t_read:8.2f} s")
-        print(f"identify:       {t_id:8.2f} s  ({len(o.segments)} maneuvers, {len(o.results)} model fits)")
-        for k, v in o.timings.items():
-            if k != "total":
-                print(f"  {k:<12} {v:8.2f} s")
+        # The machine's speed drifts by 20-30 % between minutes (a shared virtual machine):
+        # each identify is timed right after its own read, and the pairs' median ratio reported.
+        pairs = []
+        for k in range(max(1, args.repeat)):
+            t0 = time.perf_counter()
+            fdtool.read(log)
+            t_read = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            o = process_flight(log, CFG, Settings(), root / f"out{k}")
+            t_id = time.perf_counter() - t0
+            if o.status != "ok":
+                raise SystemExit(f"identify failed: {o.error}")
+            pairs.append((t_read, t_id, o))
+            print(f"pair {k + 1}: read alone {t_read:6.2f} s, identify {t_id:6.2f} s, ratio {t_id / t_read:.2f}; "
+                  + ", ".join(f"{n} {v:.2f}" for n, v in o.timings.items() if n != "total" and v >= 0.05))
+        t_read, t_id, o = sorted(pairs, key=lambda p: p[1] / p[0])[len(pairs) // 2]
+        print(f"median pair:    read alone {t_read:.2f} s, identify {t_id:.2f} s "
+              f"({len(o.segments)} maneuvers, {len(o.results)} model fits)")
         print(f"identify / read = {t_id / t_read:.2f} (target <= 2: the analysis costs no more than a second read)")
 
 

@@ -44,17 +44,22 @@ def local_processes(requested: int | None = None, n_jobs: int = 2) -> int:
     return 2
 
 
-def _run(i: int) -> tuple[str, Any, list[tuple[type, str]]]:
-    """Job ``i``: ``("ok", result, warnings)`` or ``("error", exception, warnings)``."""
-    assert _JOB is not None
-    fn, items = _JOB
+def _call(fn: Callable[[Any], Any], x: Any) -> tuple[str, Any, list[tuple[type, str]]]:
+    """``("ok", fn(x), warnings)`` or ``("error", exception, warnings)``."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            out: tuple[str, Any] = ("ok", fn(items[i]))
+            out: tuple[str, Any] = ("ok", fn(x))
         except Exception as e:  # handed to the caller, which raises it in job order
             out = ("error", e)
     return out[0], out[1], [(w.category, str(w.message)) for w in caught]
+
+
+def _run(i: int) -> tuple[str, Any, list[tuple[type, str]]]:
+    """Job ``i`` of the map the worker inherited."""
+    assert _JOB is not None
+    fn, items = _JOB
+    return _call(fn, items[i])
 
 
 class Pending:
@@ -78,13 +83,8 @@ class Pending:
 
     def get(self) -> list[Any]:
         """The results in job order (computed here now when no process was started)."""
-        global _JOB
         if self._async is None:
-            prev, _JOB = _JOB, (self._fn, self._items)
-            try:
-                outs = [_run(i) for i in range(len(self._items))]
-            finally:
-                _JOB = prev
+            outs = [_call(self._fn, x) for x in self._items]
         else:
             try:
                 outs = self._async.get()
@@ -94,6 +94,64 @@ class Pending:
 
     def cancel(self) -> None:
         """Stop the workers (results not wanted any more)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+
+def _run_item(item: Any) -> tuple[str, Any, list[tuple[type, str]]]:
+    """``fn(item)`` in a :class:`Worker`: fn inherited at fork, the item sent (pickled)."""
+    assert _JOB is not None
+    return _call(_JOB[0], item)
+
+
+class Worker:
+    """One forked process that runs ``fn`` on items submitted later, while this one goes on.
+
+    For jobs whose inputs appear one by one during a stage (each model's fit, as the
+    next one is being fitted).  ``fn`` is inherited at fork, so a closure over large
+    data (the flight) costs nothing; each submitted item is sent pickled, so keep the
+    items small.  Where forking is not safe (:func:`local_processes`), the jobs run in
+    this process when :meth:`results` is called.  Results, order, re-issued warnings
+    and the first error are those of a plain loop, as with :func:`fork_map`.
+    """
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        global _JOB
+        self._fn = fn
+        self._items: list[Any] = []
+        self._async: list[Any] = []
+        self._pool: Any = None
+        if local_processes(None, 2) > 1:
+            prev, _JOB = _JOB, (fn, ())
+            try:
+                self._pool = mp.get_context("fork").Pool(1)
+            except OSError:  # no process to be had: the jobs run here, in results()
+                self._pool = None
+            finally:
+                _JOB = prev
+
+    def submit(self, item: Any) -> None:
+        """Queue ``fn(item)`` (it starts at once in the worker)."""
+        self._items.append(item)
+        if self._pool is not None:
+            self._async.append(self._pool.apply_async(_run_item, (item,)))
+
+    def results(self) -> list[Any]:
+        """``[fn(item) for item in submitted]``, waiting for the worker; the worker then exits."""
+        if self._pool is None:
+            outs = [_call(self._fn, x) for x in self._items]
+        else:
+            try:
+                outs = [a.get() for a in self._async]
+            finally:
+                self.cancel()
+        self._items, self._async = [], []
+        return _collect(outs)
+
+    def cancel(self) -> None:
+        """Stop the worker (results not wanted any more)."""
         if self._pool is not None:
             self._pool.terminate()
             self._pool.join()

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .errors import ConfigError, EstimationError, FdtoolError, MappingError, OutputExistsError, ReaderError
+from .parallel import Worker
 from .settings import Settings
 from .version import __version__
 
@@ -361,6 +362,20 @@ def process_flight(
         ``status`` ``"ok"`` or ``"failed"`` (with ``error``, ``error_type`` and
         ``stage``); a failure never raises, so a batch goes on with other flights.
     """
+    # One BLAS thread: the flight's matrices are small (multithreading them gained nothing,
+    # measured), and the other core is busy with this flight's forked workers or, in a
+    # batch, another flight; OpenBLAS threads competing with those for the cores made the
+    # least-squares fits three times slower.
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _process_flight(path, aircraft, settings, out_dir, overwrite, command_line, progress)
+
+
+def _process_flight(path: str | Path, aircraft: AircraftConfig | str | Path, settings: Settings | None,
+                    out_dir: str | Path | None, overwrite: bool, command_line: str,
+                    progress: ProgressFn | None) -> FlightOutcome:
+    """:func:`process_flight` (its BLAS thread limit set)."""
     settings = settings or Settings()
     path = Path(path)
     fid = flight_id_of(path)
@@ -393,6 +408,8 @@ def process_flight(
 
     t_all = time.perf_counter()
     early: Any = None  # the flight's figures, once started
+    histories: Any = None  # the worker computing the estimate histories, once started
+    history_keys: list[tuple[str, str]] = []
     try:
         ac = timed("aircraft", load_aircraft, aircraft)
         out.aircraft = ac.name
@@ -463,8 +480,17 @@ def process_flight(
             from .report.figures import start_flight_figures
 
             early = start_flight_figures(flight, segments, compat, settings.report.dpi)
+            # and each fd fit's estimate history starts on the other core as soon as the fit
+            # is done, while the next model is fitted (a forked worker that has the flight)
+            histories = Worker(functools.partial(_history_job, flight, ac, settings))
+
+        def fitted(r: Any) -> None:
+            if histories is not None and r.has_history:
+                histories.submit(r)
+                history_keys.append((r.model, r.method))
+
         estimate = need("estimation", "fdtool.estimation", "estimate")
-        results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation))
+        results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation, on_result=fitted))
         if not results:
             raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
         out.results = tuple(results)
@@ -488,11 +514,12 @@ def process_flight(
                 out.timings["total"] = time.perf_counter() - t_all
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
-                    # the estimate histories are computed in the figure jobs (they are drawn, not tabulated),
-                    # so they share the figure processes
+                    # the estimate histories, computed during estimation, are drawn with the other figures
+                    done = dict(zip(history_keys, histories.results())) if histories is not None else {}
+                    histories = None
                     write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
                                          report_started=t0,
-                                         history=functools.partial(estimate_history, flight, ac, settings=settings),
+                                         history=functools.partial(_history_of, done, flight, ac, settings),
                                          early=early)
                 early = None
                 extra = [f"report: {w.message}" for w in caught]
@@ -505,12 +532,16 @@ def process_flight(
     except FdtoolError as e:
         if early is not None:
             early.cancel()
+        if histories is not None:
+            histories.cancel()
         out.status, out.error, out.error_type, out.stage = "failed", _one_line(e), type(e).__name__, stage
         out.warnings = _uniq(collected)
         out.out_dir, out.results = "", ()
     except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
         if early is not None:
             early.cancel()
+        if histories is not None:
+            histories.cancel()
         tb = traceback.extract_tb(e.__traceback__)
         where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
         out.status, out.error_type, out.stage = "failed", type(e).__name__, stage
@@ -561,7 +592,7 @@ def estimate_history(flight: Any, aircraft: AircraftConfig, result: Any, setting
     from .estimation.models import regressor_signal, resolve_models
     from .estimation.recursive import recursive_fd
 
-    if result.method != "fd" or not result.segments or not result.regressors:
+    if not result.has_history:
         raise EstimationError(f"{result.model} ({result.method}): no frequency-domain fit to follow")
     es = settings.estimation
     spec = resolve_models((result.model,), aircraft.extra)[0]
@@ -574,6 +605,31 @@ def estimate_history(flight: Any, aircraft: AircraftConfig, result: Any, setting
     return recursive_fd(X, y, data.dt, freqs, list(result.table.names), update_every=every, y_dot_of=ydot,
                         model=result.model, units=list(result.table.units), confidence=es.confidence,
                         cov_type=es.cov_type, t0=float(data.time[0]))
+
+
+def _history_job(flight: Any, aircraft: AircraftConfig, settings: Settings, result: Any) -> tuple[Any, Any]:
+    """:func:`estimate_history` for the report, as ``(history, None)`` or ``(None, error)``.
+
+    Its warnings are not the flight's (the batch fits already gave theirs), as for every
+    figure job; an error becomes the history figure's "could not be drawn" warning.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return estimate_history(flight, aircraft, result, settings), None
+        except FdtoolError as e:  # reported with the figure, never a failed flight
+            return None, e
+        except Exception as e:  # the same, as an error that surely crosses the process boundary
+            return None, FdtoolError(f"{type(e).__name__}: {e}")
+
+
+def _history_of(done: Mapping[tuple[str, str], tuple[Any, Any]], flight: Any, aircraft: AircraftConfig,
+                settings: Settings, result: Any) -> Any:
+    """The history of ``result`` computed during estimation (``done``), else computed now."""
+    hist, err = done.get((result.model, result.method)) or _history_job(flight, aircraft, settings, result)
+    if err is not None:
+        raise err
+    return hist
 
 
 def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
@@ -591,7 +647,7 @@ def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[
     """
     out, notes = [], []
     for r in results:
-        if r.method != "fd" or not r.segments or not r.regressors:
+        if not r.has_history:
             out.append(r)
             continue
         try:

@@ -19,25 +19,37 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from .smoothing import _check, _savgol_window, fourier_smoothing
+from .smoothing import _check, _savgol_window, fourier_smoothing, fourier_smoothing_columns
 
-__all__ = ["derivative", "DERIVATIVE_METHODS"]
+__all__ = ["derivative", "fourier_derivative_columns", "DERIVATIVE_METHODS"]
 
 DERIVATIVE_METHODS = ("fourier", "savgol", "central")
 
 
-def _fourier_derivative(x: np.ndarray, dt: float, noise_fraction: float, cutoff_hz: float | None) -> np.ndarray:
+def fourier_derivative_columns(X: np.ndarray, dt: float, noise_fraction: float = 0.5,
+                               cutoff_hz: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The Fourier-smoothed signals and their analytic derivatives, columns of ``X`` (N, p) at once.
+
+    One smoothing pass (:func:`fdtool.dsp.smoothing.fourier_smoothing_columns`) gives
+    both: the smoothed signal is the sine series plus the end-point line, its
+    derivative the cosine series plus the line's slope.
+
+    Returns
+    -------
+    x_smooth, x_dot : numpy.ndarray, shape (N, p)
+        ``[x]`` and ``[x]/s``.
+    """
     from scipy.fft import dct
 
-    _, info = fourier_smoothing(x, dt, noise_fraction, cutoff_hz)
-    n = x.size
-    coef = info["coef"]
+    xs, infos = fourier_smoothing_columns(X, dt, noise_fraction, cutoff_hz)
+    n = X.shape[0]
     k = np.arange(1, n - 1)
-    v = np.zeros(n)
-    v[1:-1] = coef * (np.pi * k / ((n - 1) * dt))  # d/dt sin(πk t/((N−1)dt))
+    v = np.zeros((n, X.shape[1]))
+    v[1:-1] = np.column_stack([i["coef"] for i in infos]) * (np.pi * k / ((n - 1) * dt))[:, None]
     # r_i = √(2/(N−1)) Σ b_k sin(πki/(N−1)) (orthonormal DST-I), so
     # r'(t_i) = √(2/(N−1)) Σ b_k ω_k cos(πki/(N−1)) = √(2/(N−1)) · DCT-I(v)_i / 2.
-    return np.sqrt(2.0 / (n - 1)) * 0.5 * dct(v, type=1) + info["slope"]
+    slopes = np.array([i["slope"] for i in infos])
+    return xs, np.sqrt(2.0 / (n - 1)) * 0.5 * dct(v, type=1, axis=0) + slopes
 
 
 def derivative(x: np.ndarray, dt: float, method: str = "fourier", *, window_s: float | None = None,
@@ -78,13 +90,13 @@ def derivative(x: np.ndarray, dt: float, method: str = "fourier", *, window_s: f
                           f"got {method!r}")
     arr = _check(x, dt)
     cols = arr.reshape(arr.shape[0], -1)
+    if method == "fourier":
+        return fourier_derivative_columns(cols, dt, noise_fraction, cutoff_hz)[1].reshape(arr.shape)
     out = np.empty_like(cols)
     for j in range(cols.shape[1]):
         c = cols[:, j]
         if method == "central":
             out[:, j] = np.gradient(c, dt, edge_order=2)
-        elif method == "fourier":
-            out[:, j] = _fourier_derivative(c, dt, noise_fraction, cutoff_hz)
         else:
             from scipy.signal import savgol_filter
 

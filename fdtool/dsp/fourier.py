@@ -21,9 +21,11 @@ referred to the start of the record.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
+from scipy import fft as sfft
 
 from ..errors import ConfigError, EstimationError
 
@@ -139,21 +141,54 @@ def _is_uniform(f: np.ndarray) -> bool:
     return bool(np.all(d > 0) and np.max(np.abs(d - d[0])) <= 1e-9 * abs(d[0]))
 
 
-@functools.lru_cache(maxsize=64)
-def _czt_plan(n: int, m: int, w: complex, a: complex) -> Any:
-    """A chirp-z transform plan (its chirp and FFT sizes), shared by the segments of equal length."""
-    from scipy.signal import CZT
+@dataclass(frozen=True)
+class _ChirpZ:
+    """Bluestein's chirp-z evaluation of ``S_k = Σ_n x_n e^{−j(θ₀ + k dθ) n}``, k < M.
 
-    return CZT(n, m=m, w=w, a=a)
+    With ``kn = (k² + n² − (k − n)²) / 2`` the sum becomes a convolution of the
+    pre-chirped samples with a chirp, done by FFT in O((N + M) log(N + M)).  Written
+    here rather than taken from ``scipy.signal.CZT`` (the same algorithm) because
+    importing ``scipy.signal`` costs ~1.5 s, more than all the transforms of a
+    one-hour flight.
+    """
+
+    pre: np.ndarray    # (N,) e^{−jθ₀n − j dθ n²/2}
+    kernel: np.ndarray  # (L,) FFT of the chirp e^{+j dθ m²/2}, m = −(N−1)…M−1
+    post: np.ndarray   # (M,) e^{−j dθ k²/2}
+    size: int          # FFT length L ≥ N + M − 1
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        n, m = self.pre.size, self.post.size
+        y = sfft.fft(x * self.pre[:, None], self.size, axis=0)
+        conv = sfft.ifft(y * self.kernel[:, None], axis=0)[n - 1:n - 1 + m]
+        return conv * self.post[:, None]
+
+
+def _chirp(phase: np.ndarray) -> np.ndarray:
+    """``e^{j φ}`` of phases that grow as n²: reduced mod 2π in extended precision first,
+    so that long records keep ~1e-15 relative accuracy (plain doubles lose ~1e-10 at
+    N ≈ 36 000)."""
+    return np.exp(1j * np.remainder(phase, 2 * np.pi * np.longdouble(1)).astype(np.float64))
+
+
+@functools.lru_cache(maxsize=64)
+def _chirpz_plan(n: int, m: int, theta0: float, d: float) -> _ChirpZ:
+    """The chirp-z plan (chirps and FFT size), shared by the segments of equal length."""
+    size = sfft.next_fast_len(n + m - 1)
+    th0, half = np.longdouble(theta0), np.longdouble(d) / 2
+    k = np.arange(n, dtype=np.longdouble)
+    pre = _chirp(-(th0 * k + half * k * k))
+    lags = np.arange(-(n - 1), m, dtype=np.longdouble)
+    kernel = sfft.fft(_chirp(half * lags * lags), size)
+    k = np.arange(m, dtype=np.longdouble)
+    return _ChirpZ(pre, kernel, _chirp(-half * k * k), size)
 
 
 def _discrete_sum(x: np.ndarray, theta: np.ndarray, method: str) -> np.ndarray:
     """``S_k = Σ_n x_n e^{−jθ_k n}`` for the columns of ``x`` (N, p) -> (M, p)."""
     n = x.shape[0]
     if method == "chirpz" and theta.size >= 2 and _is_uniform(theta):
-        d = theta[1] - theta[0]
-        # czt evaluates Σ x_n z_k^{-n} on z_k = a w^{-k}: a = e^{jθ₀}, w = e^{-j dθ}.
-        return _czt_plan(n, theta.size, complex(np.exp(-1j * d)), complex(np.exp(1j * theta[0])))(x, axis=0)
+        return _chirpz_plan(n, theta.size, float(theta[0]), float(theta[1] - theta[0]))(x)
     # Direct evaluation, in chunks of samples so that the (M, chunk) kernel stays small.
     out = np.zeros((theta.size, x.shape[1]), dtype=complex)
     chunk = max(1, min(n, 2_000_000 // max(theta.size, 1)))

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError, EstimationError
 
-__all__ = ["smooth", "fourier_smoothing", "SMOOTHING_METHODS"]
+__all__ = ["smooth", "fourier_smoothing", "fourier_smoothing_columns", "SMOOTHING_METHODS"]
 
 SMOOTHING_METHODS = ("fourier", "savgol")
 
@@ -75,41 +75,66 @@ def fourier_smoothing(x: np.ndarray, dt: float, noise_fraction: float = 0.5,
         ``freqs_hz`` (of the coefficients), ``slope`` (of the end-point line,
         ``[x]/s``), ``n``.
     """
+    xs, infos = fourier_smoothing_columns(np.asarray(x, dtype=np.float64)[:, None], dt, noise_fraction, cutoff_hz)
+    return xs[:, 0], infos[0]
+
+
+def fourier_smoothing_columns(X: np.ndarray, dt: float, noise_fraction: float = 0.5,
+                              cutoff_hz: float | None = None) -> tuple[np.ndarray, list[dict[str, Any]]]:
+    """:func:`fourier_smoothing` of each column of ``X`` (N, p), the transforms done for all columns at once.
+
+    Each column gets its own noise estimate, cut-off and filter, exactly as if smoothed
+    alone; only the sine transforms are shared calls (one per array instead of one per
+    signal: most of the cost on short maneuvers is the call, not the arithmetic).
+
+    Returns
+    -------
+    x_smooth : numpy.ndarray, shape (N, p)
+        Smoothed signals, ``[x]``.
+    infos : list of dict
+        Per column, as the ``info`` of :func:`fourier_smoothing`.
+    """
     from scipy.fft import dst, idst
 
-    n = x.size
+    n = X.shape[0]
     tt = np.arange(n)
-    slope_per_sample = (x[-1] - x[0]) / (n - 1)
-    line = x[0] + slope_per_sample * tt
-    r = (x - line)[1:-1]  # r_0 = r_{N−1} = 0 by construction
-    b = dst(r, type=1, norm="ortho")  # orthonormal: white noise keeps its variance
+    slope_per_sample = (X[-1] - X[0]) / (n - 1)
+    line = X[0] + slope_per_sample * tt[:, None]
+    r = (X - line)[1:-1]  # r_0 = r_{N−1} = 0 by construction
+    B = dst(r, type=1, norm="ortho", axis=0)  # orthonormal: white noise keeps its variance
     k = np.arange(1, n - 1)
     freqs = k / (2.0 * (n - 1) * dt)  # sin(π k i/(N−1)) has frequency k/(2 (N−1) dt)
-    power = b * b
     hi = freqs >= (1.0 - noise_fraction) * freqs[-1]
-    # Median / median of χ²₁ (0.4549) is robust to the odd signal line in the band.
-    noise_var = float(np.median(power[hi]) / 0.454936) if np.any(hi) else 0.0
     # Local average of the coefficient power over ~1 % of the band (≥ 5 coefficients).
     w = max(5, int(0.01 * k.size) | 1)
-    avg = np.convolve(power, np.ones(w) / w, mode="same")
-    if cutoff_hz is None:
-        above = avg > 2.0 * noise_var  # signal still clearly above the floor
-        # The cut-off is where the averaged spectrum first sinks to the floor.
-        first_low = np.flatnonzero(~above)
-        kc = int(first_low[0]) if first_low.size else k.size
-        cutoff = float(freqs[kc - 1]) if kc > 0 else 0.0
-    else:
-        cutoff = float(cutoff_hz)
-        kc = int(np.searchsorted(freqs, cutoff, side="right"))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(avg > 0, np.clip(1.0 - noise_var / avg, 0.0, 1.0), 0.0)
-    gain[kc:] = 0.0
-    coef = b * gain
+    box = np.ones(w) / w
+    coef = np.empty_like(B)
+    infos = []
+    for j in range(X.shape[1]):
+        b = B[:, j]
+        power = b * b
+        # Median / median of χ²₁ (0.4549) is robust to the odd signal line in the band.
+        noise_var = float(np.median(power[hi]) / 0.454936) if np.any(hi) else 0.0
+        avg = np.convolve(power, box, mode="same")
+        if cutoff_hz is None:
+            above = avg > 2.0 * noise_var  # signal still clearly above the floor
+            # The cut-off is where the averaged spectrum first sinks to the floor.
+            first_low = np.flatnonzero(~above)
+            kc = int(first_low[0]) if first_low.size else k.size
+            cutoff = float(freqs[kc - 1]) if kc > 0 else 0.0
+        else:
+            cutoff = float(cutoff_hz)
+            kc = int(np.searchsorted(freqs, cutoff, side="right"))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gain = np.where(avg > 0, np.clip(1.0 - noise_var / avg, 0.0, 1.0), 0.0)
+        gain[kc:] = 0.0
+        coef[:, j] = b * gain
+        infos.append({"method": "fourier", "noise_std": float(np.sqrt(noise_var)), "cutoff_hz": cutoff,
+                      "gain": gain, "coef": coef[:, j], "freqs_hz": freqs,
+                      "slope": float(slope_per_sample[j] / dt), "n": n})
     xs = line.copy()
-    xs[1:-1] += idst(coef, type=1, norm="ortho")
-    info = {"method": "fourier", "noise_std": float(np.sqrt(noise_var)), "cutoff_hz": cutoff, "gain": gain,
-            "coef": coef, "freqs_hz": freqs, "slope": float(slope_per_sample / dt), "n": n}
-    return xs, info
+    xs[1:-1] += idst(coef, type=1, norm="ortho", axis=0)
+    return xs, infos
 
 
 def _savgol_window(cutoff_hz: float, dt: float, polyorder: int, n: int) -> int:
@@ -167,10 +192,8 @@ def smooth(x: np.ndarray, dt: float, method: str = "fourier", *, window_s: float
     arr = _check(x, dt)
     one_d = arr.ndim == 1
     cols = arr.reshape(arr.shape[0], -1)
-    out = np.empty_like(cols)
-    infos = []
-    for j in range(cols.shape[1]):
-        xs, info = fourier_smoothing(cols[:, j], dt, noise_fraction, cutoff_hz)
+    out, infos = fourier_smoothing_columns(cols, dt, noise_fraction, cutoff_hz)
+    for j, info in enumerate(list(infos)):
         if method == "savgol":
             from scipy.signal import savgol_filter
 
@@ -183,11 +206,9 @@ def smooth(x: np.ndarray, dt: float, method: str = "fourier", *, window_s: float
             if not 0 <= polyorder < win or win > cols.shape[0]:
                 raise ConfigError(f"smoothing: Savitzky–Golay needs polyorder < window <= N, got polyorder "
                                   f"{polyorder}, window {win}, N {cols.shape[0]}")
-            xs = savgol_filter(cols[:, j], win, polyorder, mode="interp")
-            info = {"method": "savgol", "noise_std": info["noise_std"], "cutoff_hz": info["cutoff_hz"],
-                    "window": win, "polyorder": polyorder}
-        out[:, j] = xs
-        infos.append(info)
+            out[:, j] = savgol_filter(cols[:, j], win, polyorder, mode="interp")
+            infos[j] = {"method": "savgol", "noise_std": info["noise_std"], "cutoff_hz": info["cutoff_hz"],
+                        "window": win, "polyorder": polyorder}
     if one_d:
         return out[:, 0], infos[0]
     summary = {"method": method, "noise_std": np.array([i["noise_std"] for i in infos]),

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import warnings
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -387,6 +387,7 @@ def estimate(
     aircraft: AircraftConfig,
     segments: Sequence[Any],
     settings: EstimationSettings | None = None,
+    on_result: Callable[[EstimationResult], None] | None = None,
 ) -> list[EstimationResult]:
     """Stability and control derivatives of every model by every method.
 
@@ -407,6 +408,9 @@ def estimate(
     settings : EstimationSettings, optional
         Methods, models, confidence, covariance type, stepwise, frequencies, smoothing,
         free response.
+    on_result : callable, optional
+        Called with each result as soon as its model is fitted, before the next model
+        (the pipeline starts a result's estimate history on the other core then).
 
     Returns
     -------
@@ -452,6 +456,7 @@ def estimate(
                 raise EstimationError(f"model {spec.name!r}: {e}") from None
             warnings.warn(f"model {spec.name!r} skipped: {e}", DataQualityWarning, stacklevel=2)
             continue
+        n_before = len(results)
         ee = fit_equation_error(spec, used, settings)
         fd = None
         if "fd" in settings.methods:
@@ -470,6 +475,9 @@ def estimate(
             results.append(ee)
         if fd is not None:
             results.append(fd)
+        if on_result is not None:
+            for r in results[n_before:]:
+                on_result(r)
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
     return results

@@ -200,37 +200,42 @@ def moment_coefficients(omega: np.ndarray, omega_dot: np.ndarray, inertia: np.nd
 def smoothed_derivative(x: np.ndarray, dt: float, method: str = "fourier") -> np.ndarray:
     """Time derivative of a noisy signal, d x / dt (units of x per second).
 
-    Uses :func:`fdtool.dsp.differentiate.derivative` when that module is installed
-    (global Fourier smoothing or Savitzky–Golay, per ``method``); otherwise a
-    Savitzky–Golay derivative (cubic over a window of about 0.2 s, at least 7
-    samples) — a local polynomial fit that smooths and differentiates at once, so
-    the noise is not amplified as by a raw central difference.
+    :func:`fdtool.dsp.differentiate.derivative`: the analytic derivative of the
+    global Fourier smoothed signal, or the Savitzky–Golay derivative, per ``method``
+    (the noise is not amplified as by a raw central difference).
 
     Parameters
     ----------
-    x : array_like
-        Uniformly sampled signal.
+    x : array_like, shape (N,) or (N, p)
+        Uniformly sampled signal(s), time along axis 0.
     dt : float
         Sample interval, s.
     method : str
         ``fourier`` or ``savgol`` (EstimationSettings.smoothing).
     """
-    x = np.asarray(x, dtype=float)
-    try:
-        from ..dsp.differentiate import derivative  # the DSP stage's smoother, when present
-    except ImportError:
-        derivative = None
-    if derivative is not None:
-        return np.asarray(derivative(x, dt, method=method), dtype=float)
-    from scipy.signal import savgol_filter
+    from ..dsp.differentiate import derivative
 
-    n = x.size
-    win = max(7, int(round(0.2 / dt)) | 1)
-    if win > n:
-        win = n if n % 2 else n - 1
-    if win < 5:
-        return np.gradient(x, dt)
-    return savgol_filter(x, win, 3, deriv=1, delta=dt, mode="interp")
+    return np.asarray(derivative(np.asarray(x, dtype=float), dt, method=method), dtype=float)
+
+
+def _smoothed_states(states: dict[str, np.ndarray], dt: float, method: str) -> tuple[dict[str, np.ndarray],
+                                                                                   dict[str, np.ndarray]]:
+    """The states smoothed over the segment and their time derivatives (noise from the data).
+
+    One pass over all states: with the Fourier smoother the smoothed signal and its
+    derivative come from the same sine series (:func:`fdtool.dsp.differentiate.fourier_derivative_columns`),
+    identical to smoothing and differentiating each signal on its own.
+    """
+    from ..dsp.differentiate import fourier_derivative_columns
+    from ..dsp.smoothing import smooth
+
+    names = list(states)
+    X = np.column_stack([states[k] for k in names])
+    if method == "fourier":
+        xs, xd = fourier_derivative_columns(X, dt)
+    else:
+        xs, xd = np.asarray(smooth(X, dt, method=method)[0], dtype=float), smoothed_derivative(X, dt, method)
+    return ({k: xs[:, i] for i, k in enumerate(names)}, {k: xd[:, i] for i, k in enumerate(names)})
 
 
 # -- from a flight -------------------------------------------------------------------
@@ -309,9 +314,11 @@ def compute_coefficients(
     EstimationError
         The flight is not uniform, the segment is too short, or a needed channel is missing.
     """
-    if not flight.is_uniform:
-        raise EstimationError("estimation needs a uniform flight: resample it first (fdtool.FlightData.resample)")
     fl = flight.slice(*t_range) if t_range is not None else flight
+    # the segment's samples are what must be uniform (checking the whole flight for each of
+    # hundreds of maneuvers cost more than their smoothing)
+    if len(fl) and fl[fl.names[0]].samples and not fl.is_uniform:
+        raise EstimationError("estimation needs a uniform flight: resample it first (fdtool.FlightData.resample)")
     if not len(fl) or fl[fl.names[0]].samples < 8:
         lo, hi = t_range if t_range else (flight.t_start, flight.t_end)
         raise EstimationError(f"segment {lo:.2f}-{hi:.2f} s has fewer than 8 samples")
@@ -348,10 +355,12 @@ def compute_coefficients(
     if "qbar" not in sig and "rho" in sig and "V" in sig:
         sig["qbar"] = 0.5 * sig["rho"] * sig["V"] ** 2
         src["qbar"] = "rho*V^2/2"
-    # regressor copies of the measured states (the moments and forces keep the raw rates)
+    # regressor copies of the measured states (the moments and forces keep the raw rates),
+    # and the states' derivatives, from one smoothing pass
     reg = {k: sig[k] for k in SMOOTHED_REGRESSORS if k in sig}
-    if smooth_regressors and reg:
-        reg = _smooth_states(reg, dt, smoothing)
+    smoothed, dots = _smoothed_states(reg, dt, smoothing) if reg else ({}, {})
+    if smooth_regressors and reg and n >= 16:  # too short a segment to tell noise from signal
+        reg = smoothed
         for k in reg:
             src[k + " (regressor)"] = f"smoothed ({smoothing})"
     S, b, c = aircraft.wing_area_m2, aircraft.span_m, aircraft.chord_m
@@ -364,7 +373,7 @@ def compute_coefficients(
                 acc.append(fl.values(k + "dot"))
                 src[k + "dot"] = "logged"
             else:
-                acc.append(smoothed_derivative(sig[k], dt, smoothing))
+                acc.append(dots[k])
                 src[k + "dot"] = f"differentiated ({smoothing})"
         omega_dot = np.column_stack(acc)
         for i, k in enumerate(("pdot", "qdot", "rdot")):
@@ -373,7 +382,7 @@ def compute_coefficients(
             sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(reg["p"], reg["q"], reg["r"], reg["V"], b, c)
     for k in ("alpha", "beta", "V", "u"):
         if k in sig:
-            sig[k + "dot"] = smoothed_derivative(sig[k], dt, smoothing)
+            sig[k + "dot"] = dots[k]
             src[k + "dot"] = f"differentiated ({smoothing})"
     # the moment and force equations above used the states as measured; from here on the
     # states are regressors
@@ -420,16 +429,6 @@ def compute_coefficients(
 
 #: measured states that enter the models as regressors (smoothed unless told otherwise)
 SMOOTHED_REGRESSORS = ("alpha", "beta", "V", "u", "p", "q", "r")
-
-
-def _smooth_states(reg: dict[str, np.ndarray], dt: float, method: str) -> dict[str, np.ndarray]:
-    """Smooth each state over the segment with the DSP stage's smoother (noise from the data)."""
-    from ..dsp.smoothing import smooth
-
-    out = {}
-    for k, v in reg.items():
-        out[k] = np.asarray(smooth(v, dt, method=method)[0], dtype=float) if v.size >= 16 else v
-    return out
 
 
 def segment_coefficients(

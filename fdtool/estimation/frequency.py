@@ -173,26 +173,40 @@ def _dirichlet_matrices(omega: np.ndarray, n: int, dt: float) -> tuple[np.ndarra
             _omega_dirichlet(omega[:, None] + omega[None, :], n, dt))
 
 
-def _sigma_blocks(S: np.ndarray, kernels: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
-    """Covariance (2M × 2M, ``[Re; Im]``) of each segment's transformed equation error.
+def _covariance_kernel(omega: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """The spectrum-free part ``K`` (2M × 2M, real, ``[Re; Im]``) of a segment's error covariance.
 
     For a stationary error of two-sided spectrum ``S`` (``[y]²·s``),
-    ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)``;
-    ``kernels`` holds each segment's two ``D`` matrices (:func:`_dirichlet_matrices`),
-    which do not depend on ``S`` and are computed once per fit.
+    ``E[E_k Ē_l] ≈ √(S_k S_l) D(ω_k − ω_l)`` and ``E[E_k E_l] ≈ √(S_k S_l) D(ω_k + ω_l)``
+    (:func:`_dirichlet_matrices`), so the covariance of ``[Re E; Im E]`` is
+    ``diag(√S₂) K diag(√S₂)`` with ``S₂ = [S; S]`` and ``K`` built from the two ``D``
+    matrices alone: computed once per segment length and fit, whatever ``S`` the
+    fixed-point iteration tries.
     """
-    sq = np.sqrt(np.outer(S, S))
-    m = S.size
+    d_diff, d_sum = _dirichlet_matrices(omega, n, dt)
+    m = omega.size
+    K = np.empty((2 * m, 2 * m))
+    K[:m, :m] = 0.5 * (d_diff + d_sum).real
+    K[m:, m:] = 0.5 * (d_diff - d_sum).real
+    K[:m, m:] = 0.5 * (d_sum - d_diff).imag
+    K[m:, :m] = K[:m, m:].T
+    return K
+
+
+def _sigma_blocks(S: np.ndarray, kernels: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Covariance (2M × 2M, ``[Re; Im]``) of each segment's transformed equation error.
+
+    ``kernels`` holds each segment's :func:`_covariance_kernel`; segments that share a
+    kernel object (equal length) share their covariance matrix too.
+    """
+    r = np.sqrt(np.concatenate([S, S]))
+    scale = np.outer(r, r)
+    done: dict[int, np.ndarray] = {}
     out = []
-    for d_diff, d_sum in kernels:
-        C = sq * d_diff
-        Pm = sq * d_sum
-        R = np.empty((2 * m, 2 * m))
-        R[:m, :m] = 0.5 * (C + Pm).real
-        R[m:, m:] = 0.5 * (C - Pm).real
-        R[:m, m:] = 0.5 * (Pm - C).imag
-        R[m:, :m] = R[:m, m:].T
-        out.append(R)
+    for K in kernels:
+        if id(K) not in done:
+            done[id(K)] = scale * K
+        out.append(done[id(K)])
     return out
 
 
@@ -303,10 +317,10 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
     smooth = _smoothing_weights(freqs_hz, half)
     raw_s = np.maximum(smooth @ raw, 1e-300)
     # segments of equal length share their kernels (one evaluation per distinct length)
-    by_len: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+    by_len: dict[tuple[int, float], np.ndarray] = {}
     for s in segs:
         if (s.n, s.dt) not in by_len:
-            by_len[(s.n, s.dt)] = _dirichlet_matrices(omega, s.n, s.dt)
+            by_len[(s.n, s.dt)] = _covariance_kernel(omega, s.n, s.dt)
     kernels = [by_len[(s.n, s.dt)] for s in segs]
     Bs = [x @ Gt for x in Xt]  # rows of the physical part of the hat matrix: H = QQᵀ + B X̃ᵀ
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy import signal
+from scipy import fft as sfft
 
 from ..errors import EstimationError
 
@@ -146,7 +146,11 @@ def colored_middle(X: np.ndarray, v: np.ndarray, max_lag: int | None = None) -> 
         r = r * w
     kernel = np.concatenate([r[:0:-1], r])  # lags −(N−1)…(N−1)
     n = X.shape[0]
-    TX = signal.fftconvolve(X, kernel[:, None], mode="full", axes=0)[n - 1:2 * n - 1]
+    # Linear (not circular) convolution by zero-padded real FFTs; scipy.fft rather
+    # than scipy.signal.fftconvolve because importing scipy.signal costs ~1.5 s, more
+    # than every convolution of a one-hour flight.
+    m = sfft.next_fast_len(X.shape[0] + kernel.size - 1, real=True)
+    TX = sfft.irfft(sfft.rfft(X, m, axis=0) * sfft.rfft(kernel, m)[:, None], m, axis=0)[n - 1:2 * n - 1]
     M = X.T @ TX
     return 0.5 * (M + M.T)
 

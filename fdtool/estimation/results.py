@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
+from scipy import special
 
 TABLE_COLUMNS = (
     "model", "parameter", "value", "stderr", "stderr_conventional", "ci_low", "ci_high",
@@ -121,7 +121,9 @@ class DerivativeTable:
     def t_quantile(self) -> float:
         """Two-sided quantile of the interval (Student t with ``dof``, normal if ``dof`` ≤ 0)."""
         a = 0.5 * (1.0 + self.confidence)
-        return float(stats.t.ppf(a, self.dof)) if self.dof > 0 else float(stats.norm.ppf(a))
+        # scipy.special's quantiles are the ones scipy.stats.t / norm call (bit-identical);
+        # importing scipy.stats would cost ~1 s on every run.
+        return float(special.stdtrit(self.dof, a)) if self.dof > 0 else float(special.ndtri(a))
 
     def conf_int(self) -> np.ndarray:
         """Confidence intervals, ``(n, 2)`` array of ``[low, high]``."""
@@ -202,6 +204,12 @@ class EstimationResult:
     warnings: tuple[str, ...] = ()
     steps: tuple[Mapping[str, Any], ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def has_history(self) -> bool:
+        """True for a frequency-domain fit with its segments and regressors: one whose recursive
+        estimate history can be followed over the flight (:func:`fdtool.pipeline.estimate_history`)."""
+        return self.method == "fd" and bool(self.segments) and bool(self.regressors)
 
     @property
     def residuals(self) -> np.ndarray | None:

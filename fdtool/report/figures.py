@@ -232,7 +232,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
                     "derivatives", lambda r=r: plot_fit(r))
     for r in outcome.results:
         h = history_of(r)
-        if h is None and (history is None or r.method != "fd" or not r.segments or not r.regressors):
+        if h is None and (history is None or not r.has_history):
             continue
         tr = {n: truth_d[n] for n in r.table.names if n in truth_d} or None
         draw = (lambda h=h, tr=tr: plot_estimate_history(h, tr)) if h is not None else \

@@ -8,7 +8,7 @@ import warnings
 import pytest
 
 from fdtool.errors import DataQualityWarning, EstimationError
-from fdtool.parallel import fork_map, fork_start, local_processes
+from fdtool.parallel import Worker, fork_map, fork_start, local_processes
 
 
 def _job(x: int) -> tuple[int, int]:
@@ -59,3 +59,43 @@ def test_fork_start_returns_at_once_and_get_waits() -> None:
 def test_no_processes_inside_a_worker() -> None:
     inner = fork_map(lambda _: local_processes(None, 4), [0, 1], processes=2)
     assert inner == [1, 1]
+
+
+def test_worker_runs_items_submitted_later_in_order() -> None:
+    big = {"offset": 100}  # inherited at fork, never pickled
+
+    def job(x: int) -> tuple[int, int]:
+        if x == 2:
+            warnings.warn("two", DataQualityWarning, stacklevel=2)
+        return x + big["offset"], os.getpid()
+
+    w = Worker(job)
+    for x in (3, 1, 2):
+        w.submit(x)
+    with pytest.warns(DataQualityWarning, match="two"):
+        out = w.results()
+    assert [r for r, _ in out] == [103, 101, 102]
+    if local_processes(None, 2) > 1:
+        assert {pid for _, pid in out} != {os.getpid()}  # it did run elsewhere
+    w.cancel()  # harmless after results()
+
+
+def test_worker_raises_the_first_error_and_runs_here_inside_a_worker() -> None:
+    def failing(x: int) -> int:
+        if x >= 2:
+            raise EstimationError(f"bad {x}")
+        return x
+
+    w = Worker(failing)
+    for x in (0, 2, 3):
+        w.submit(x)
+    with pytest.raises(EstimationError, match="bad 2"):
+        w.results()
+
+    def nested(_: int) -> list[int]:
+        inner = Worker(lambda y: os.getpid())  # a worker of a worker runs its jobs in place
+        inner.submit(0)
+        return [inner.results()[0], os.getpid()]
+
+    outs = fork_map(nested, [0, 1], processes=2)
+    assert all(a == b for a, b in outs)

@@ -11,6 +11,7 @@ import pytest
 from fdtool.errors import EstimationError
 from fdtool.estimation.frequency import (
     _coloured_scale,
+    _covariance_kernel,
     _dirichlet_matrices,
     _fit_statistics,
     _SegmentFT,
@@ -81,10 +82,10 @@ def solve_dense(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
     # matches the observed one (a local leverage correction; a few fixed-point steps).
     S = raw_s.copy()
     # segments of equal length share their kernels (one evaluation per distinct length)
-    by_len: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+    by_len: dict[tuple[int, float], np.ndarray] = {}
     for s in segs:
         if (s.n, s.dt) not in by_len:
-            by_len[(s.n, s.dt)] = _dirichlet_matrices(omega, s.n, s.dt)
+            by_len[(s.n, s.dt)] = _covariance_kernel(omega, s.n, s.dt)
     kernels = [by_len[(s.n, s.dt)] for s in segs]
     AGs = [Ai @ G_inv for Ai in A_seg]
     for _ in range(4):
@@ -163,3 +164,25 @@ def test_regressor_in_the_span_of_the_boundary_terms_is_dependent() -> None:
     bad = _SegmentFT(X=np.column_stack([s.X[:, :2], s.G[:, 0]]), Y=s.Y, G=s.G, n=s.n, dt=s.dt)
     with pytest.raises(EstimationError, match="linearly dependent"):
         _solve([bad], f, 3)
+
+
+def test_sigma_blocks_are_the_complex_error_covariance() -> None:
+    """Σ = diag(√S₂) K diag(√S₂) is the [Re; Im] covariance of E with E[EĒᴴ] = √(SₖSₗ)D(ωₖ−ωₗ),
+    E[EEᵀ] = √(SₖSₗ)D(ωₖ+ωₗ), written out from the complex moments."""
+    rng = np.random.default_rng(7)
+    omega = 2 * np.pi * np.linspace(0.1, 1.5, 12)
+    S = rng.uniform(0.5, 2.0, omega.size)
+    n, dt = 301, 0.02
+    d_diff, d_sum = _dirichlet_matrices(omega, n, dt)
+    sq = np.sqrt(np.outer(S, S))
+    C, Pm = sq * d_diff, sq * d_sum  # E[E Ē^T], E[E E^T]
+    cov_re = 0.5 * (C + Pm).real
+    cov_im = 0.5 * (C - Pm).real
+    cov_re_im = 0.5 * (Pm - C).imag
+    want = np.block([[cov_re, cov_re_im], [cov_re_im.T, cov_im]])
+    K = _covariance_kernel(omega, n, dt)
+    other = _covariance_kernel(omega, n + 50, dt)
+    sigs = _sigma_blocks(S, [K, other, K])
+    np.testing.assert_allclose(sigs[0], want, rtol=1e-12, atol=1e-15 * np.abs(want).max())
+    assert sigs[2] is sigs[0]  # equal-length segments share their matrix
+    assert not np.allclose(sigs[1], sigs[0])
