@@ -514,13 +514,20 @@ def _process_flight(path: str | Path, aircraft: AircraftConfig | str | Path, set
                 out.timings["total"] = time.perf_counter() - t_all
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
-                    # the estimate histories, computed during estimation, are drawn with the other figures
-                    done = dict(zip(history_keys, histories.results())) if histories is not None else {}
-                    histories = None
+                    # the estimate histories, computed during estimation, are drawn once they are
+                    # all done; the other figures start at once
+                    done: dict[tuple[str, str], tuple[Any, Any]] = {}
+
+                    def histories_ready() -> None:
+                        nonlocal histories
+                        if histories is not None:
+                            done.update(zip(history_keys, histories.results()))
+                            histories = None
+
                     write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
                                          report_started=t0,
                                          history=functools.partial(_history_of, done, flight, ac, settings),
-                                         early=early)
+                                         early=early, histories_ready=histories_ready)
                 early = None
                 extra = [f"report: {w.message}" for w in caught]
                 if extra:

@@ -54,7 +54,8 @@ def compat_dict(compat: Any) -> dict[str, Any]:
 
 def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircraft: Any,
                          truth: Mapping[str, Any] | None = None, report_started: float | None = None,
-                         history: Callable[[Any], Any] | None = None, early: Any = None) -> list[Path]:
+                         history: Callable[[Any], Any] | None = None, early: Any = None,
+                         histories_ready: Callable[[], None] | None = None) -> list[Path]:
     """Write all outputs of a successful flight into ``folder``.
 
     Parameters
@@ -76,6 +77,9 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
         ``extra["history"]`` use it.
     early : StartedFigures, optional
         The flight's own figures, started earlier (:func:`fdtool.report.figures.start_flight_figures`).
+    histories_ready : callable, optional
+        Waits until ``history`` answers at once; the history figures start after it, the
+        others at once (:func:`fdtool.report.figures.start_figures`).
 
     Returns
     -------
@@ -90,7 +94,8 @@ def write_flight_outputs(outcome: Any, folder: str | Path, settings: Any, aircra
     # figures=false also leaves them out of the HTML (a quick report for batches of many flights);
     # they are drawn in the background while the tables are written
     started = (start_figures(outcome, truth=truth, dpi=rep.dpi, history=history, early=early,
-                             chord_m=getattr(aircraft, "chord_m", None)) if rep.figures else None)
+                             chord_m=getattr(aircraft, "chord_m", None), histories_ready=histories_ready)
+               if rep.figures else None)
     try:
         return _write_all(outcome, folder, settings, aircraft, truth, report_started, started)
     except BaseException:

@@ -136,21 +136,33 @@ def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi:
 
 def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                  processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                 early: "StartedFigures | None" = None, chord_m: float | None = None) -> list[ReportFigure]:
+                 early: "StartedFigures | None" = None, chord_m: float | None = None,
+                 histories_ready: Callable[[], None] | None = None) -> list[ReportFigure]:
     """All figures of one flight (:func:`start_figures`, then waiting for them)."""
-    return start_figures(outcome, truth, dpi, processes, history, early, chord_m).get()
+    return start_figures(outcome, truth, dpi, processes, history, early, chord_m, histories_ready).get()
 
 
 class StartedFigures:
-    """Figures being drawn (:func:`start_figures`); :meth:`get` waits for them."""
+    """Figures being drawn (:func:`start_figures`); :meth:`get` waits for them.
+
+    ``pending`` draws the figures at ``now`` (indices into ``specs``); ``start_later``,
+    when given, starts the others (those waiting for their estimate histories) and
+    returns their pending jobs.
+    """
 
     def __init__(self, specs: list[tuple[str, str, str, str]], pending: Any,
-                 early: "StartedFigures | None" = None) -> None:
+                 early: "StartedFigures | None" = None, now: Sequence[int] | None = None,
+                 start_later: Callable[[], tuple[Sequence[int], Any]] | None = None) -> None:
         self._specs, self._pending, self._early = specs, pending, early
+        self._now = list(range(len(specs))) if now is None else list(now)
+        self._start_later = start_later
+        self._later: Any = None
 
     def cancel(self) -> None:
         """Stop drawing (the outputs are not wanted any more)."""
         self._pending.cancel()
+        if self._later is not None:
+            self._later.cancel()
         if self._early is not None:
             self._early.cancel()
 
@@ -158,7 +170,17 @@ class StartedFigures:
         """The figures, in report order; one that could not be drawn is a warning."""
         # the figures started earlier (the flight's own) come first, as in the report
         figs: list[ReportFigure] = self._early.get() if self._early is not None else []
-        for (name, title, caption, section), (png, why) in zip(self._specs, self._pending.get()):
+        later_idx: Sequence[int] = ()
+        if self._start_later is not None:
+            # started while the others are still being drawn
+            later_idx, self._later = self._start_later()
+        outs: list[Any] = [None] * len(self._specs)
+        for i, o in zip(self._now, self._pending.get()):
+            outs[i] = o
+        if self._later is not None:
+            for i, o in zip(later_idx, self._later.get()):
+                outs[i] = o
+        for (name, title, caption, section), (png, why) in zip(self._specs, outs):
             if png is None:
                 warnings.warn(f"figure {name} could not be drawn: {why}", DataQualityWarning, stacklevel=2)
             else:
@@ -168,7 +190,8 @@ class StartedFigures:
 
 def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int = 100,
                   processes: int | None = None, history: Callable[[Any], Any] | None = None,
-                  early: "StartedFigures | None" = None, chord_m: float | None = None) -> StartedFigures:
+                  early: "StartedFigures | None" = None, chord_m: float | None = None,
+                  histories_ready: Callable[[], None] | None = None) -> StartedFigures:
     """Start drawing all figures of one flight and return at once (the caller writes the tables meanwhile).
 
     Parameters
@@ -190,6 +213,10 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         while the derivatives were being estimated.
     chord_m : float, optional
         Mean aerodynamic chord, m, for the truth's α̇ folding (:func:`fdtool.report.truth.comparable_truth`).
+    histories_ready : callable, optional
+        Waits until ``history`` can answer at once (the pipeline computes the histories in
+        a worker during estimation): the history figures are started after it returns,
+        the others at once, so they do not wait for the histories.
     """
     from ..plotting.estimation import plot_estimates, plot_fit
     from ..plotting.frequency import plot_estimate_history, plot_fd_fit
@@ -197,11 +224,14 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
 
     specs: list[tuple[str, str, str, str]] = []
     makers: list[Callable[[], Any]] = []
+    waits: list[bool] = []  # drawn only once histories_ready() has returned
     truth_d = comparable_truth(truth, (n for r in outcome.results for n in r.table.names), chord_m)
 
-    def add(name: str, title: str, caption: str, section: str, make: Callable[[], Any]) -> None:
+    def add(name: str, title: str, caption: str, section: str, make: Callable[[], Any],
+            wait: bool = False) -> None:
         specs.append((_safe(name), title, caption, section))
         makers.append(make)
+        waits.append(wait and histories_ready is not None)
 
     if early is None:
         for spec, make in _flight_figures(outcome.flight, list(outcome.segments), outcome.compat):
@@ -241,8 +271,19 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
             "Estimates of the recursive Fourier transform as data accumulate, from the first maneuver of the "
             "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", draw)
-    n = local_processes(processes, len(makers))
-    # two background workers where that is safe; otherwise drawn in this process when collected
-    return StartedFigures(specs, fork_start(functools.partial(_render, dpi=dpi), makers,
-                                            workers=n if n > 1 else 0), early)
+            "history", draw, wait=h is None)
+    render = functools.partial(_render, dpi=dpi)
+    now = [i for i, w in enumerate(waits) if not w]
+    later = [i for i, w in enumerate(waits) if w]
+
+    def start(idx: Sequence[int]) -> Any:
+        # two background workers where that is safe; otherwise drawn in this process when collected
+        n = local_processes(processes, len(idx))
+        return fork_start(render, [makers[i] for i in idx], workers=n if n > 1 else 0)
+
+    def start_later() -> tuple[Sequence[int], Any]:
+        assert histories_ready is not None
+        histories_ready()
+        return later, start(later)
+
+    return StartedFigures(specs, start(now), early, now, start_later if later else None)

@@ -189,6 +189,38 @@ def test_figures_are_the_same_bytes_drawn_here_or_in_forked_processes():
     assert [f.png for f in here] == [f.png for f in forked] == [f.png for f in early]
 
 
+def test_history_figures_wait_for_their_histories_and_the_others_do_not():
+    """With ``histories_ready`` the history figures start only after it returned (the pipeline
+    computes the histories in a worker meanwhile); the images are those of one phase."""
+    from fdtool.estimation.recursive import EstimateHistory
+    from fdtool.report.figures import start_figures
+
+    fd = ols_result(method="fd", seed=1)
+    o = _outcome([ols_result(), fd])
+    k = 12
+    tile = lambda a: np.tile(np.asarray(a), (k, 1))  # noqa: E731
+    hist = EstimateHistory(names=fd.table.names, times=np.linspace(0.0, 7.0, k), values=tile(fd.table.values),
+                           stderr=tile(fd.table.stderr), stderr_conventional=tile(fd.table.stderr_conventional),
+                           units=fd.table.units, model=fd.model, cov_type="colored", final=fd)
+    one_phase = make_figures(o, processes=1, history=lambda r: hist)
+    assert "history_Cm_fd.png" in [f.name for f in one_phase]
+    for processes in (1, 2):
+        ready: dict = {}
+        calls: list[int] = []
+
+        def histories_ready() -> None:
+            calls.append(1)
+            ready[(fd.model, fd.method)] = hist
+
+        started = start_figures(o, processes=processes, history=lambda r: ready[(r.model, r.method)],
+                                histories_ready=histories_ready)
+        assert calls == []  # the other figures are being drawn; the histories are not needed yet
+        figs = started.get()
+        assert calls == [1]
+        assert [f.name for f in figs] == [f.name for f in one_phase]
+        assert [f.png for f in figs] == [f.png for f in one_phase]
+
+
 def test_truth_folds_alphadot_through_the_whole_alphadot_equation():
     """Without an α̇ regressor a model estimates C_x + C_α̇ (c̄/2V) Z_x for every regressor x (and
     C_q + C_α̇ Z_q): with the chord the truth is folded that way, without it only into C_q."""
