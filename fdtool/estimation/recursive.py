@@ -164,7 +164,8 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
     for n in ends:
         block = data[done:n]
         # Seed 000 eq. 13, a block of samples at a time.
-        S += _discrete_sum(block, theta, "direct") * np.exp(-1j * theta * done)[:, None]
+        # chirp-z (direct where the grid is not uniform): blocks of equal length share one plan
+        S += _discrete_sum(block, theta, "chirpz") * np.exp(-1j * theta * done)[:, None]
         sums += block.sum(axis=0)
         done = n
         head, tail = data[:4], data[n - 1::-1][:4]
