@@ -218,9 +218,10 @@ def smoothed_derivative(x: np.ndarray, dt: float, method: str = "fourier") -> np
     return np.asarray(derivative(np.asarray(x, dtype=float), dt, method=method), dtype=float)
 
 
-def _smoothed_states(states: dict[str, np.ndarray], dt: float, method: str) -> tuple[dict[str, np.ndarray],
-                                                                                   dict[str, np.ndarray]]:
-    """The states smoothed over the segment and their time derivatives (noise from the data).
+def _smoothed_states(states: dict[str, np.ndarray], dt: float, method: str,
+                     smoothed: bool = True) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The states over the segment, smoothed when ``smoothed`` (noise from the data), and their time
+    derivatives.
 
     One pass over all states: with the Fourier smoother the smoothed signal and its
     derivative come from the same sine series (:func:`fdtool.dsp.differentiate.fourier_derivative_columns`),
@@ -232,9 +233,12 @@ def _smoothed_states(states: dict[str, np.ndarray], dt: float, method: str) -> t
     names = list(states)
     X = np.column_stack([states[k] for k in names])
     if method == "fourier":
-        xs, xd = fourier_derivative_columns(X, dt)
+        xs, xd = fourier_derivative_columns(X, dt)  # the smoothed signals come free with the derivatives
     else:
-        xs, xd = np.asarray(smooth(X, dt, method=method)[0], dtype=float), smoothed_derivative(X, dt, method)
+        xs, xd = (np.asarray(smooth(X, dt, method=method)[0], dtype=float) if smoothed else X,
+                  smoothed_derivative(X, dt, method))
+    if not smoothed:
+        xs = X
     return ({k: xs[:, i] for i, k in enumerate(names)}, {k: xd[:, i] for i, k in enumerate(names)})
 
 
@@ -358,9 +362,11 @@ def compute_coefficients(
     # regressor copies of the measured states (the moments and forces keep the raw rates),
     # and the states' derivatives, from one smoothing pass
     reg = {k: sig[k] for k in SMOOTHED_REGRESSORS if k in sig}
-    smoothed, dots = _smoothed_states(reg, dt, smoothing) if reg else ({}, {})
-    if smooth_regressors and reg and n >= 16:  # too short a segment to tell noise from signal
-        reg = smoothed
+    smooth_reg = smooth_regressors and n >= 16  # a shorter segment cannot tell noise from signal
+    dots: dict[str, np.ndarray] = {}
+    if reg:
+        reg, dots = _smoothed_states(reg, dt, smoothing, smoothed=smooth_reg)
+    if smooth_reg and reg:
         for k in reg:
             src[k + " (regressor)"] = f"smoothed ({smoothing})"
     S, b, c = aircraft.wing_area_m2, aircraft.span_m, aircraft.chord_m

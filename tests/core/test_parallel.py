@@ -99,3 +99,58 @@ def test_worker_raises_the_first_error_and_runs_here_inside_a_worker() -> None:
 
     outs = fork_map(nested, [0, 1], processes=2)
     assert all(a == b for a, b in outs)
+
+
+def test_cancel_at_once_never_hangs() -> None:
+    """Cancelling while a worker is sending a result: a multiprocessing.Pool could hang there
+    (its terminate waited on a lock held by the killed worker); plain forked children cannot."""
+    for _ in range(40):
+        fork_start(_job, [1, 2, 3], workers=2).cancel()
+        w = Worker(lambda x: x)
+        w.submit(1)
+        w.cancel()
+
+
+def test_a_result_that_cannot_be_sent_is_an_error_naming_why() -> None:
+    if local_processes(None, 2) < 2:
+        pytest.skip("no forked workers here")
+    with pytest.raises(RuntimeError, match="could not be sent"):
+        fork_map(lambda x: (lambda: x), [1, 2], processes=2)  # a lambda does not pickle
+
+
+def test_a_worker_that_dies_loses_its_jobs_with_an_error() -> None:
+    if local_processes(None, 2) < 2:
+        pytest.skip("no forked workers here")
+    parent = os.getpid()
+
+    def die(x: int) -> int:
+        if os.getpid() != parent:
+            os._exit(3)  # a crash in the worker
+        return x
+
+    with pytest.raises(RuntimeError, match="died before sending"):
+        fork_start(die, [1, 2], workers=1).get()
+    w = Worker(die)
+    w.submit(1)
+    with pytest.raises(RuntimeError, match="died before sending"):
+        w.results()
+
+
+def _slow(x: int) -> int:
+    import time
+
+    time.sleep(0.02)
+    return x * x
+
+
+def test_maps_running_at_once_keep_their_own_jobs() -> None:
+    """Each map's job counter lives as long as its workers (a freed counter's shared memory went
+    to the next map's, and the two maps took each other's jobs)."""
+    a = fork_start(_slow, list(range(6)), workers=2)
+    b = fork_start(_slow, list(range(10, 16)), workers=2)
+    w = Worker(_slow)
+    for x in (20, 21):
+        w.submit(x)
+    assert b.get() == [x * x for x in range(10, 16)]
+    assert w.results() == [400, 441]
+    assert a.get() == [x * x for x in range(6)]
