@@ -241,7 +241,6 @@ class Worker:
         items, self._items = self._items, []
         outs: list[Any] = []
         if self._pid is not None:
-            self._queue.put(_STOP)
             try:
                 while len(outs) < len(items):
                     outs.append(self._results.recv()[0])

@@ -193,10 +193,10 @@ def smooth(x: np.ndarray, dt: float, method: str = "fourier", *, window_s: float
     one_d = arr.ndim == 1
     cols = arr.reshape(arr.shape[0], -1)
     out, infos = fourier_smoothing_columns(cols, dt, noise_fraction, cutoff_hz)
-    for j, info in enumerate(list(infos)):
-        if method == "savgol":
-            from scipy.signal import savgol_filter
+    if method == "savgol":  # the Fourier pass gave each column's cut-off, hence its window
+        from scipy.signal import savgol_filter
 
+        for j, info in enumerate(list(infos)):
             if window_s is not None:
                 if not window_s > 0:
                     raise ConfigError(f"smoothing: window_s must be positive, got {window_s!r}")

@@ -145,16 +145,17 @@ def make_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int 
 class StartedFigures:
     """Figures being drawn (:func:`start_figures`); :meth:`get` waits for them.
 
-    ``pending`` draws the figures at ``now`` (indices into ``specs``); ``start_later``,
-    when given, starts the others (those waiting for their estimate histories) and
+    ``pending`` draws every figure but those at ``later`` (indices into ``specs``, the
+    ones waiting for their estimate histories); ``start_later()`` starts those and
     returns their pending jobs.
     """
 
     def __init__(self, specs: list[tuple[str, str, str, str]], pending: Any,
-                 early: "StartedFigures | None" = None, now: Sequence[int] | None = None,
-                 start_later: Callable[[], tuple[Sequence[int], Any]] | None = None) -> None:
+                 early: "StartedFigures | None" = None, later: Sequence[int] = (),
+                 start_later: Callable[[], Any] | None = None) -> None:
         self._specs, self._pending, self._early = specs, pending, early
-        self._now = list(range(len(specs))) if now is None else list(now)
+        self._later_idx = list(later)
+        self._now = sorted(set(range(len(specs))) - set(self._later_idx))
         self._start_later = start_later
         self._later: Any = None
 
@@ -170,15 +171,14 @@ class StartedFigures:
         """The figures, in report order; one that could not be drawn is a warning."""
         # the figures started earlier (the flight's own) come first, as in the report
         figs: list[ReportFigure] = self._early.get() if self._early is not None else []
-        later_idx: Sequence[int] = ()
-        if self._start_later is not None:
-            # started while the others are still being drawn
-            later_idx, self._later = self._start_later()
+        if self._later_idx:
+            assert self._start_later is not None
+            self._later = self._start_later()  # started while the others are still being drawn
         outs: list[Any] = [None] * len(self._specs)
         for i, o in zip(self._now, self._pending.get()):
             outs[i] = o
         if self._later is not None:
-            for i, o in zip(later_idx, self._later.get()):
+            for i, o in zip(self._later_idx, self._later.get()):
                 outs[i] = o
         for (name, title, caption, section), (png, why) in zip(self._specs, outs):
             if png is None:
@@ -281,9 +281,9 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         n = local_processes(processes, len(idx))
         return fork_start(render, [makers[i] for i in idx], workers=n if n > 1 else 0)
 
-    def start_later() -> tuple[Sequence[int], Any]:
+    def start_later() -> Any:
         assert histories_ready is not None
         histories_ready()
-        return later, start(later)
+        return start(later)
 
-    return StartedFigures(specs, start(now), early, now, start_later if later else None)
+    return StartedFigures(specs, start(now), early, later, start_later)
