@@ -37,6 +37,7 @@ COMMANDS: dict[str, str] = {
     "estimate": "fdtool.cli.estimate:estimate_cmd",
     "accommodate": "fdtool.cli.accommodate:accommodate_cmd",
     "blend": "fdtool.cli.blend:blend_cmd",
+    "plan": "fdtool.cli.plan:plan_cmd",
 }
 
 

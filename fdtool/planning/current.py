@@ -17,9 +17,8 @@ design predicts their regressors from the linear model.
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -118,6 +117,8 @@ class CurrentModel:
         Each flight's ``outcome.json`` content (may be empty).
     flights : tuple of object
         The analysed flights (``FlightData``) when in memory, else None per source.
+    segments : tuple of dict
+        Per source, per model, the time ranges (s) its fit used.
     notes : tuple of str
         Models left out and why.
     """
@@ -126,6 +127,7 @@ class CurrentModel:
     sources: tuple[str, ...]
     outcomes: tuple[Mapping[str, Any], ...] = ()
     flights: tuple[Any, ...] = ()
+    segments: tuple[Mapping[str, tuple[tuple[float, float], ...]], ...] = ()
     notes: tuple[str, ...] = ()
 
     def parameter(self, name: str) -> tuple[FittedModel, int]:
@@ -232,12 +234,14 @@ def read_current(sources: Sequence[Any] | Any, estimates: str = "ee") -> Current
         raise ConfigError("no identify result given to plan from")
     notes: list[str] = []
     parts: dict[str, list[tuple[Any, ...]]] = {}
-    descs, outcomes, flights = [], [], []
+    descs, outcomes, flights, segments = [], [], [], []
     for src in items:
         entries, outcome, flight, desc = _read_source(src)
         descs.append(desc)
         outcomes.append(outcome)
         flights.append(flight)
+        segs: dict[str, tuple[tuple[float, float], ...]] = {}
+        segments.append(segs)
         by_model: dict[str, dict[str, Mapping[str, Any]]] = {}
         for e in entries:
             by_model.setdefault(str(e.get("model", "")), {})[str(e.get("method", ""))] = e
@@ -246,6 +250,7 @@ def read_current(sources: Sequence[Any] | Any, estimates: str = "ee") -> Current
             if method != estimates:
                 notes.append(f"{desc}: model {model} has no {estimates} estimates; the {method} ones are used")
             got = _entry_model(methods[method], desc)
+            segs[model] = tuple((float(a), float(b)) for a, b in methods[method].get("segments", ()) or ())
             if got is None:
                 notes.append(f"{desc}: model {model} is not a coefficient model (<coefficient>_<regressor> "
                              f"derivatives) and is left out of the plan")
@@ -287,7 +292,7 @@ def read_current(sources: Sequence[Any] | Any, estimates: str = "ee") -> Current
                                     len(fl))
     if not models:
         raise ConfigError(f"{', '.join(descs)}: no coefficient model to plan for")
-    return CurrentModel(models, tuple(descs), tuple(outcomes), tuple(flights), tuple(notes))
+    return CurrentModel(models, tuple(descs), tuple(outcomes), tuple(flights), tuple(segments), tuple(notes))
 
 
 def resolve_aircraft(aircraft: Any, current: CurrentModel) -> Any:
@@ -332,17 +337,6 @@ def outcome_rate_hz(current: CurrentModel) -> float | None:
         if r:
             return float(r)
     return None
-
-
-def load_outcome_json(folder: str | Path) -> dict[str, Any]:
-    """``outcome.json`` of a result folder ({} when absent)."""
-    p = Path(folder) / "outcome.json"
-    if not p.exists():
-        return {}
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as e:
-        raise ReaderError(f"{p}: cannot read the outcome ({e})") from None
 
 
 __all__ = ["COEFFICIENT_PREFIXES", "CurrentModel", "FittedModel", "read_current", "resolve_aircraft",

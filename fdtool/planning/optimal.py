@@ -82,10 +82,13 @@ class DesignProblem:
     constraint_limits: np.ndarray
     kind: str = "D"
 
-    def information(self, p: np.ndarray) -> list[np.ndarray]:
-        """Per model ``J_m(p)``."""
-        out = []
-        for G, c, J0 in zip(self.responses, self.scales, self.prior):
+    def information(self, p: np.ndarray, only_targets: bool = False) -> list[np.ndarray | None]:
+        """Per model ``J_m(p)`` (None for models without targets when ``only_targets``)."""
+        out: list[np.ndarray | None] = []
+        for G, c, J0, T in zip(self.responses, self.scales, self.prior, self.targets):
+            if only_targets and not T:
+                out.append(None)
+                continue
             M = np.real(G.T @ (p[:, None] * np.conj(G)))
             out.append(J0 + c * 0.5 * (M + M.T))
         return out
@@ -93,16 +96,16 @@ class DesignProblem:
     def value(self, p: np.ndarray) -> float:
         """Φ(p) (smaller is better; inf when a target is undetermined)."""
         total = 0.0
-        for J, T, w in zip(self.information(p), self.targets, self.weights):
-            if T:
+        for J, T, w in zip(self.information(p, True), self.targets, self.weights):
+            if J is not None:
                 total += criterion(_cov(J), T, self.kind, w)
         return total
 
     def gradient(self, p: np.ndarray) -> np.ndarray:
         """−∂Φ/∂p_j (≥ 0: the gain of power at each design point)."""
         g = np.zeros(self.groups.size)
-        for G, c, J, T, w in zip(self.responses, self.scales, self.information(p), self.targets, self.weights):
-            if not T:
+        for G, c, J, T, w in zip(self.responses, self.scales, self.information(p, True), self.targets, self.weights):
+            if J is None:
                 continue
             W = criterion_weight(_cov(J), T, self.kind, w)
             g += c * np.real(np.einsum("ji,ik,jk->j", np.conj(G), W, G))
@@ -170,7 +173,7 @@ class DesignSolution:
     iterations: int
 
 
-def _line_search(problem: DesignProblem, p: np.ndarray, s: np.ndarray, steps: int = 16) -> float:
+def _line_search(problem: DesignProblem, p: np.ndarray, s: np.ndarray, steps: int = 12) -> float:
     """γ in [0, 1] minimising Φ((1 − γ) p + γ s) (golden section; Φ is convex along the segment)."""
     lo, hi = 0.0, 1.0
     r = (math.sqrt(5.0) - 1.0) / 2.0

@@ -30,7 +30,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import ConfigError
-from .colour import NoiseModel, noise_model, simulated_analysis
+from .rehearsal import NoiseModel, flown_data, simulated_analysis
 from .current import CurrentModel, FittedModel, outcome_rate_hz, read_current, resolve_aircraft
 from .dynamics import DESIGN_INPUTS, INPUT_AXIS, OUTPUT_AXIS, DesignModel, design_model
 from .information import covariance, criterion, frequency_response, simulate_regressors, window_information
@@ -144,23 +144,30 @@ class _Context:
         """Per model ``J₀ + times · new``."""
         return {m.model: m.information + times * new[m.model] for m in self.models}
 
-    def analysed(self, man: Maneuver, repeats: int, draws: Sequence[Any]) -> dict[str, np.ndarray]:
-        """New information averaged over simulated-analysis draws: the windows each draw fitted, its factors."""
-        y, _, _ = self.simulate(man, repeats)
-        n = y[self.models[0].model].shape[0]
-        acc = {m.model: np.zeros_like(m.information) for m in self.models}
-        for d in draws:
-            wins = {m.model: [(max(int(round(a / man.dt)), 0), min(int(round(b / man.dt)) + 1, n))
-                              for a, b in d.windows.get(m.model, ())] for m in self.models}
-            K = {mm: np.where(np.isfinite(v), np.maximum(v, 1.0), self.design_K[mm]) for mm, v in d.factors.items()}
-            new = self.new_information(self.xtx(y, wins, man.dt), K)
-            for mm in acc:
-                acc[mm] += new[mm] / len(draws)
-        return acc
-
     def value(self, J: Mapping[str, np.ndarray]) -> float:
-        """Φ: Σ over the target models."""
-        return float(sum(criterion(covariance(J[m]), T, self.kind, self.weights[m]) for m, T in self.target_idx.items()))
+        """Φ of information matrices: Σ over the target models."""
+        return self.value_cov({m: covariance(J[m]) for m in self.target_idx})
+
+    def value_cov(self, C: Mapping[str, np.ndarray]) -> float:
+        """Φ of covariance matrices: Σ over the target models."""
+        return float(sum(criterion(C[m], T, self.kind, self.weights[m]) for m, T in self.target_idx.items()))
+
+    def effective_new(self, C: Mapping[str, np.ndarray], repeats: int) -> dict[str, np.ndarray]:
+        """Per model the information one repeat adds, ``(C⁻¹ − J₀) / repeats`` (negative directions set to 0).
+
+        ``C`` is a rehearsal's covariance of the flights flown and the new ones fitted together.
+        """
+        out = {}
+        for m in self.models:
+            Cm = np.asarray(C[m.model], dtype=float)
+            fin = np.isfinite(np.diag(Cm))
+            J = np.zeros_like(m.information)
+            if fin.any():
+                J[np.ix_(fin, fin)] = np.linalg.pinv(Cm[np.ix_(fin, fin)])
+            D = 0.5 * ((J - m.information) + (J - m.information).T)
+            w, V = np.linalg.eigh(D)
+            out[m.model] = (V * np.clip(w, 0.0, None)) @ V.T / max(int(repeats), 1)
+        return out
 
 
 def _amplitudes(controls: Sequence[str], ps: PlanSettings, noise: NoiseModel | None, design: DesignModel,
@@ -202,13 +209,13 @@ def _response_scale(peaks: Mapping[str, float], limits: Mapping[str, float]) -> 
     return k
 
 
-def _fit_to_limits(ctx: _Context, man: Maneuver, amps: Mapping[str, float]) -> tuple[Maneuver, float]:
-    """Each control's peak at its amplitude, then all scaled down to the response limits."""
+def _fit_to_limits(ctx: _Context, man: Maneuver, amps: Mapping[str, float], repeats: int = 1) -> tuple[Maneuver, float]:
+    """Each control's peak at its amplitude, then all scaled down so that ``repeats`` of it keep the response limits."""
     pk = man.peaks
     man = man.scaled({c: (amps[c] / pk[c] if pk.get(c, 0) > 0 else 1.0) for c in man.controls})
     if not ctx.response_limits:
         return man, 1.0
-    _, peaks = ctx.respond(man, 1)
+    _, peaks = ctx.respond(man, repeats)
     k = _response_scale(peaks, ctx.response_limits)
     return (man.scaled(k) if k < 1.0 else man), k
 
@@ -219,6 +226,7 @@ def _multisines(ctx: _Context, ps: PlanSettings, amps: Mapping[str, float], max_
     out = []
     fmax = ps.band_top_hz
     nc = len(ctx.controls)
+    C_all, D_all, sl = ctx._all_rows()
     for T in ps.record_lengths_s:
         unit = ps.lead_s + T + ps.free_response_s
         reps = int(math.floor(max_duration_s / unit + 1e-9))
@@ -232,48 +240,63 @@ def _multisines(ctx: _Context, ps: PlanSettings, amps: Mapping[str, float], max_
         freqs = np.array([k / T for _, k in points])
         groups = np.array([ctx.controls.index(c) for c, _ in points])
         n_tot = reps * T * ctx.rate_hz
-        G_all = frequency_response(ctx.design.A, ctx.B, *ctx._all_rows()[:2], freqs)
-        _, _, sl = ctx._all_rows()
+        G_all = frequency_response(ctx.design.A, ctx.B, C_all, D_all, freqs)
+        pts = np.arange(freqs.size)
         responses, scales, prior, targets, weights = [], [], [], [], []
         for m, s in zip(ctx.models, sl):
             # each point's response to its own control: (points, regressors of the model)
-            G = G_all[np.arange(freqs.size)[:, None], np.arange(s.start, s.stop)[None, :], groups[:, None]]
+            G = G_all[pts[:, None], np.arange(s.start, s.stop)[None, :], groups[:, None]]
             responses.append(G / ctx.design_K[m.model][None, :])
             scales.append(n_tot / m.s ** 2)
             prior.append(m.information)
             targets.append(tuple(ctx.target_idx.get(m.model, ())))
             weights.append(ctx.weights.get(m.model, np.zeros(0)))
         budgets = np.array([(amps[c] / (math.sqrt(2.0) * DESIGN_RPF)) ** 2 for c in ctx.controls])
-        rows, lims = [], []
-        if ctx.response_limits:
-            Cx = np.eye(9)
-            H = frequency_response(ctx.design.A, ctx.B, Cx, np.zeros((9, nc)), freqs)
-            for name, lim in ctx.response_limits.items():
-                i = _STATE_INDEX[name]
-                rows.append(np.abs(H[np.arange(freqs.size), i, groups]) ** 2)
-                lims.append((lim / (math.sqrt(2.0) * RESPONSE_RPF)) ** 2)
-        prob = DesignProblem(tuple(responses), tuple(scales), tuple(prior), tuple(targets), tuple(weights), groups,
-                             budgets, np.array(rows) if rows else np.zeros((0, 0)), np.array(lims))
-        prob = _with_kind(prob, ctx.kind)
-        sol = solve(prob)
-        flat = prob.feasible_start()
-        p = (1.0 - ps.spread) * sol.power + ps.spread * flat
-        for label, power in ((f"multisine T={T:g} s ({ctx.kind}-optimal)", p), (f"multisine T={T:g} s (flat)", flat)):
-            a = np.sqrt(2.0 * np.clip(power, 0.0, None))
-            fq, am = {}, {}
-            for j, c in enumerate(ctx.controls):
-                idx = np.flatnonzero(groups == j)
-                keep = idx[a[idx] > 1e-3 * max(float(a[idx].max()), 1e-300)] if idx.size else idx
-                fq[c], am[c] = freqs[keep], a[keep]
-            man = multisine_maneuver(ctx.controls, fq, am, T, dt, ps.lead_s, ps.free_response_s, label)
-            out.append((man, reps))
+        limited = list(ctx.response_limits)
+        rows = np.zeros((0, freqs.size))
+        if limited:
+            H = frequency_response(ctx.design.A, ctx.B, np.eye(9), np.zeros((9, nc)), freqs)
+            rows = np.array([np.abs(H[pts, _STATE_INDEX[n], groups]) ** 2 for n in limited])
+        rpf = {n: RESPONSE_RPF for n in limited}
+        flat = None
+        for _ in range(3):
+            # the responses' mean square within their limit over the assumed peak factor; the peak
+            # factors are then measured on the synthesised record and the design solved again
+            lims = np.array([(ctx.response_limits[n] / (math.sqrt(2.0) * rpf[n])) ** 2 for n in limited])
+            prob = DesignProblem(tuple(responses), tuple(scales), tuple(prior), tuple(targets), tuple(weights),
+                                 groups, budgets, rows, lims, ctx.kind)
+            sol = solve(prob)
+            flat = prob.feasible_start()
+            p = (1.0 - ps.spread) * sol.power + ps.spread * flat
+            man = _synthesise(ctx, p, freqs, groups, T, dt, ps, f"multisine T={T:g} s ({ctx.kind}-optimal)")
+            if not limited:
+                break
+            man, _ = _fit_to_limits(ctx, man, amps)
+            _, x, _ = ctx.simulate(man, 1)
+            worst = 1.0
+            for n in limited:
+                i = _STATE_INDEX[n]
+                peak, rms = float(np.max(np.abs(x[:, i]))), float(np.sqrt(np.mean(x[:, i] ** 2)))
+                worst = max(worst, peak / ctx.response_limits[n])
+                if rms > 0:
+                    rpf[n] = max(rpf[n], peak / (math.sqrt(2.0) * rms))
+            if worst <= 1.02:
+                break
+        out.append((man, reps))
+        out.append((_synthesise(ctx, flat, freqs, groups, T, dt, ps, f"multisine T={T:g} s (flat)"), reps))
     return out
 
 
-def _with_kind(p: DesignProblem, kind: str) -> DesignProblem:
-    import dataclasses
-
-    return dataclasses.replace(p, kind=kind)
+def _synthesise(ctx: _Context, power: np.ndarray, freqs: np.ndarray, groups: np.ndarray, T: float, dt: float,
+                ps: PlanSettings, label: str) -> Maneuver:
+    """The multisine maneuver of a power allocation (harmonics below 1e-3 of a control's largest dropped)."""
+    a = np.sqrt(2.0 * np.clip(power, 0.0, None))
+    fq, am = {}, {}
+    for j, c in enumerate(ctx.controls):
+        idx = np.flatnonzero(groups == j)
+        keep = idx[a[idx] > 1e-3 * max(float(a[idx].max()), 1e-300)] if idx.size else idx
+        fq[c], am[c] = freqs[keep], a[keep]
+    return multisine_maneuver(ctx.controls, fq, am, T, dt, ps.lead_s, ps.free_response_s, label)
 
 
 def _steps(ctx: _Context, ps: PlanSettings, amps: Mapping[str, float], max_duration_s: float,
@@ -314,19 +337,19 @@ def default_doublets(controls: Sequence[str], amps: Mapping[str, float], ps: Pla
                          ps.free_response_s, label=f"default doublets {round(width, 3):g} s")
 
 
-def _target_stderr(ctx: _Context, J: Mapping[str, np.ndarray]) -> dict[str, float]:
+def _target_stderr(ctx: _Context, C: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """σ of every target from per-model covariances."""
     out = {}
     for m in ctx.models:
-        C = covariance(J[m.model])
         for i in ctx.target_idx.get(m.model, ()):
-            out[m.names[i]] = float(np.sqrt(C[i, i]))
+            out[m.names[i]] = float(np.sqrt(C[m.model][i, i]))
     return out
 
 
 def _goal_repeats(ctx: _Context, new_per_repeat: Mapping[str, np.ndarray], goals: Mapping[str, float]) -> int | None:
     """Fewest repeats of a maneuver (new information ``new_per_repeat`` each) that bring every target to its goal."""
     def ok(n: int) -> bool:
-        se = _target_stderr(ctx, ctx.total(new_per_repeat, n))
+        se = _target_stderr(ctx, {m: covariance(J) for m, J in ctx.total(new_per_repeat, n).items()})
         return all(se[t] <= goals[t] for t in goals)
 
     if ok(0):
@@ -455,11 +478,24 @@ def plan(
     if not controls:
         raise ConfigError(f"no control of the identified model ({', '.join(design.inputs) or 'none'}) moves the "
                           f"{' and '.join(sorted(axes))} axis of {', '.join(tg)}")
-    rate = outcome_rate_hz(current)
-    noise, why = noise_model(current, ac, rate) if ps.realizations > 0 else (None, "realizations = 0")
-    rate = rate or (noise.rate_hz if noise is not None else 1.0 / ps.dt_s)
+    flown, why = flown_data(current, ac)
+    noise = flown.noise if flown is not None else None
+    if flown is not None:
+        notes += list(flown.notes)
+    rate = outcome_rate_hz(current) or (noise.rate_hz if noise is not None else 1.0 / ps.dt_s)
     amps, amp_src, anotes = _amplitudes(controls, ps, noise, design, ac)
     notes += anotes
+    limits, limit_src = dict(ps.response_limits), "settings"
+    if not limits and noise is not None:
+        # the range the model was identified in: the largest perturbations the flights flown reached
+        states = ([n for n in ("alpha", "q") if "longitudinal" in axes] +
+                  [n for n in ("beta", "p", "r", "phi") if "lateral" in axes])
+        limits = {n: noise.responses[n] for n in states if noise.responses.get(n, 0.0) > 0}
+        limit_src = "largest perturbation flown"
+    if not limits:
+        limit_src = "none"
+        warns.append("no response limits (none set in [planning] and no flight data to take them from): the "
+                     "design may drive the aircraft far beyond the range its model was identified in")
     Bc = design.input_columns(controls)
     rows = {m.model: design.regressor_rows(m.regressors, controls) for m in models}
     t_idx: dict[str, list[int]] = {}
@@ -470,14 +506,14 @@ def plan(
     for mname, idx in t_idx.items():
         m = current.models[mname]
         wts[mname] = np.array([1.0 / goals[m.names[i]] ** 2 for i in idx])
-    ctx = _Context(design, models, t_idx, wts, rows, controls, Bc, float(rate), kind,
-                   dict(ps.response_limits), {m.model: m.colour_ratio for m in models})
+    ctx = _Context(design, models, t_idx, wts, rows, controls, Bc, float(rate), kind, limits,
+                   {m.model: m.colour_ratio for m in models})
     dt = ps.dt_s
 
     # -- candidates, ranked with the design weights --------------------------------------------
     cands: list[tuple[Maneuver, int, float]] = []
     for man, reps in _multisines(ctx, ps, amps, max_dur, dt) + _steps(ctx, ps, amps, max_dur, dt):
-        man, k = _fit_to_limits(ctx, man, amps)
+        man, k = _fit_to_limits(ctx, man, amps, reps)
         cands.append((man, reps, k))
     if not cands:
         raise ConfigError(f"--max-duration {max_dur:g} s holds no maneuver (the shortest needs "
@@ -489,64 +525,63 @@ def plan(
         evaluated.append((ctx.value(J), man, reps, k, XtX, peaks, J))
     evaluated.sort(key=lambda e: (e[0], e[1].duration_s * e[2]))
     best_len = evaluated[0][1].duration_s * evaluated[0][2]
-    ref_unit, ref_k = _fit_to_limits(ctx, default_doublets(controls, amps, ps, dt), amps)
+    ref_unit = default_doublets(controls, amps, ps, dt)
     ref_reps = max(1, int(math.floor(best_len / ref_unit.duration_s + 1e-9)))
+    ref_unit, ref_k = _fit_to_limits(ctx, ref_unit, amps, ref_reps)
     XtX_ref, peaks_ref = ctx.respond(ref_unit, ref_reps)
 
-    # -- the best few, by simulated analysis (coloured residuals, ratings, windows) ---------------
+    # -- the best few rehearsed: flown on the identified model, identified with the flights flown --
     finals: dict[int, tuple[float, dict[str, np.ndarray]]] = {}
-    new_ref = ctx.new_information(XtX_ref)
-    analysed_ref = False
-    if noise is not None:
-        colour = (f"simulated analysis: {ps.realizations} noise draw(s) of the planned flight on the identified "
-                  f"model ({ps.fidelity} simulator, sensor noise of the {noise.source}), maneuvers detected, "
-                  f"rated and fitted as fdtool identify does")
+    C_ref = {m: covariance(J) for m, J in ctx.information(XtX_ref).items()}
+    rehearsed = flown is not None and ps.realizations > 0
+    if rehearsed:
+        colour = (f"rehearsal: {ps.realizations} noise draw(s) of the planned flight in fdtool's {ps.fidelity} "
+                  f"simulator on the identified model, with the sensor noise of {noise.source}; maneuvers detected "
+                  f"and rated, and fitted together with the flights flown as fdtool identify does")
 
-        def analyse(man: Maneuver, reps: int) -> dict[str, np.ndarray]:
+        def rehearse(man: Maneuver, reps: int) -> dict[str, np.ndarray]:
             sig, _ = man.repeated(reps)
-            draws = simulated_analysis(design, models, sig, man.controls, man.dt, noise, ps.realizations, ps.seed,
-                                       ps.fidelity, analysis)
-            return ctx.analysed(man, reps, draws)
+            draws = simulated_analysis(design, models, sig, man.controls, man.dt, flown, ac, ps.realizations,
+                                       ps.seed, ps.fidelity, analysis)
+            return {m.model: sum(np.asarray(d.covariances[m.model]) for d in draws) / len(draws) for m in models}
 
         for j in range(min(ANALYSED, len(evaluated))):
             _, man, reps, _, _, _, _ = evaluated[j]
-            new = analyse(man, reps)
-            finals[j] = (ctx.value(ctx.total(new)), new)
-        new_ref = analyse(ref_unit, ref_reps)
-        analysed_ref = True
+            C = rehearse(man, reps)
+            finals[j] = (ctx.value_cov(C), C)
+        C_ref = rehearse(ref_unit, ref_reps)
         order = sorted(finals, key=lambda j: finals[j][0]) + [j for j in range(len(evaluated)) if j not in finals]
     else:
-        colour = ("the flights' own ratio σ/σ_conv of each derivative, every planned maneuver taken as usable "
-                  "(no simulated analysis: " + why + "); predicted σ may be off by 30 % where the new input's "
-                  "spectrum differs from the flown one")
-        warns.append(f"no simulated analysis of the plan ({why}): coloured-residual correction from the flights' "
-                     f"own fits")
+        why = why if flown is None else "realizations = 0"
+        colour = ("design prediction only (no rehearsal: " + why + "): the flights' own ratio σ/σ_conv of each "
+                  "derivative, every planned maneuver taken as usable; predicted σ may be off by 30 % or more")
+        warns.append(f"the plan was not rehearsed ({why}): its predicted σ use the flights' own coloured-residual "
+                     f"ratios and take every planned maneuver as usable")
         order = list(range(len(evaluated)))
-    J_ref = ctx.total(new_ref)
     best_j = order[0]
-    _, man, reps, kscale, XtX, peaks, _ = evaluated[best_j]
-    new_best = finals[best_j][1] if best_j in finals else ctx.new_information(XtX)
-    J_best = ctx.total(new_best)
+    _, man, reps, kscale, XtX, peaks, J_design = evaluated[best_j]
+    C_best = finals[best_j][1] if best_j in finals else {m: covariance(J) for m, J in J_design.items()}
 
     # -- goal, predictions, candidates --------------------------------------------------------
-    goal_reps = _goal_repeats(ctx, {k: v / reps for k, v in new_best.items()}, goals)
+    goal_reps = _goal_repeats(ctx, ctx.effective_new(C_best, reps) if best_j in finals else
+                              {k: v / reps for k, v in ctx.new_information(XtX).items()}, goals)
     preds = []
     for m in models:
-        C_today, C_plan, C_ref = m.cov, covariance(J_best[m.model]), covariance(J_ref[m.model])
+        C_today, C_plan, C_r = m.cov, C_best[m.model], C_ref[m.model]
         for i, n in enumerate(m.names):
             preds.append(Prediction(n, m.model, m.units[i], float(m.values[i]), float(np.sqrt(C_today[i, i])),
-                                    float(np.sqrt(C_plan[i, i])), float(np.sqrt(C_ref[i, i])),
+                                    float(np.sqrt(C_plan[i, i])), float(np.sqrt(C_r[i, i])),
                                     goals.get(n, math.nan), n in goals))
     cand_out = []
     for j in order:
         val, mj, rj, kj, XtXj, pj, Jj = evaluated[j]
-        fin, newj = finals.get(j, (math.nan, None))
+        fin, Cj = finals.get(j, (math.nan, None))
+        Cj = Cj if Cj is not None else {m: covariance(J) for m, J in Jj.items()}
         cand_out.append(Candidate(mj.label, mj.kind, mj.controls, mj.duration_s, rj, val, fin,
-                                  _target_stderr(ctx, Jj if newj is None else ctx.total(newj)), mj.peaks,
-                                  {s: pj[s] for s in _limited_states(ctx)}, kj))
+                                  _target_stderr(ctx, Cj), mj.peaks, {s: pj[s] for s in _limited_states(ctx)}, kj))
     ref_c = Candidate(ref_unit.label, "doublet", ref_unit.controls, ref_unit.duration_s, ref_reps,
-                      ctx.value(ctx.information(XtX_ref)), ctx.value(J_ref) if analysed_ref else math.nan,
-                      _target_stderr(ctx, J_ref), ref_unit.peaks, {s: peaks_ref[s] for s in _limited_states(ctx)},
+                      ctx.value(ctx.information(XtX_ref)), ctx.value_cov(C_ref) if rehearsed else math.nan,
+                      _target_stderr(ctx, C_ref), ref_unit.peaks, {s: peaks_ref[s] for s in _limited_states(ctx)},
                       ref_k, reference=True)
     if goal_reps is not None and goal_reps > reps:
         notes.append(f"the goal needs {goal_reps} repeats ({goal_reps * man.duration_s:.0f} s), more than the "
@@ -557,7 +592,7 @@ def plan(
     cond = {"V_mps": design.V_mps, **{k: float(v) for k, v in ac.flight_condition.items()
                                       if isinstance(v, (int, float)) and k in ("altitude_m", "mach", "alpha_deg")}}
     return Plan(tuple(tg), goals, goal_text, kind, max_dur, man, reps, tuple(preds), goal_reps, ref_c, ref_unit,
-                tuple(cand_out), amps, amp_src, dict(ps.response_limits), colour, design.identified,
+                tuple(cand_out), amps, amp_src, limits, limit_src, colour, design.identified,
                 design.from_config, current.sources, ac.path or ac.name, cond, tuple(dict.fromkeys(notes)),
                 tuple(dict.fromkeys(warns)), ps)
 

@@ -157,6 +157,8 @@ class Plan:
     amplitude_sources : mapping
     response_limits : mapping
         State limits in force (rad, rad/s).
+    response_source : str
+        Where they come from (``"settings"``, ``"largest perturbation flown"``, ``"none"``).
     colour : str
         How the predicted σ were corrected for coloured residuals.
     identified : tuple of str
@@ -189,6 +191,7 @@ class Plan:
     amplitudes: Mapping[str, float]
     amplitude_sources: Mapping[str, str]
     response_limits: Mapping[str, float]
+    response_source: str
     colour: str
     identified: tuple[str, ...]
     from_config: tuple[str, ...]
@@ -273,6 +276,7 @@ class Plan:
             "amplitudes_rad": {k: _num(v) for k, v in self.amplitudes.items()},
             "amplitude_sources": dict(self.amplitude_sources),
             "response_limits": {k: _num(v) for k, v in self.response_limits.items()},
+            "response_source": self.response_source,
             "colour": self.colour,
             "identified": list(self.identified),
             "from_config": list(self.from_config),
