@@ -28,6 +28,7 @@ from typing import Any, Mapping
 
 from ._toml import load_toml
 from .errors import ConfigError
+from .vocabulary import COLLINEAR_R
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,7 @@ class ManeuverSettings:
     step_s: float = 0.5
     snr_usable: float = 3.0
     snr_good: float = 10.0
-    corr_threshold: float = 0.9
+    corr_threshold: float = COLLINEAR_R
     power_threshold: float = 0.5
     band_hz: tuple[float, float] = (0.1, 3.0)
     min_duration_s: float = 0.5

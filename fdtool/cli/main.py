@@ -99,9 +99,14 @@ def matplotlib_config_dir() -> Path | None:
 
 
 def _configure_matplotlib() -> None:
-    """Point ``MPLCONFIGDIR`` at :func:`matplotlib_config_dir` unless the user chose one (before
-    matplotlib is imported: it reads the variable once)."""
-    if "MPLCONFIGDIR" in os.environ or "matplotlib" in sys.modules:
+    """Before matplotlib is imported (it reads both variables once): the non-interactive Agg backend
+    unless the user chose one (the command line only writes files; the library never switches a
+    backend, which would change a notebook's), and ``MPLCONFIGDIR`` at :func:`matplotlib_config_dir`
+    unless the user chose one."""
+    if "matplotlib" in sys.modules:
+        return
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    if "MPLCONFIGDIR" in os.environ:
         return
     d = matplotlib_config_dir()
     if d is not None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from .api import compare_methods, estimate, fit_equation_error, fit_frequency
 from .coefficients import CoefficientData, compute_coefficients, segment_coefficients
-from .models import DEFAULT_MODELS, ModelSpec, parse_model, resolve_models
+from .models import BUILTIN_MODELS, DEFAULT_MODELS, ModelSpec, parse_model, resolve_models
 from .ols import OLSFit, ols, stack_segments
 from .results import DerivativeTable, EstimationResult, results_frame
 from .stepwise import StepwiseResult, stepwise
@@ -18,7 +18,7 @@ from .stepwise import StepwiseResult, stepwise
 __all__ = [
     "estimate", "fit_equation_error", "fit_frequency", "compare_methods",
     "CoefficientData", "compute_coefficients", "segment_coefficients",
-    "ModelSpec", "DEFAULT_MODELS", "parse_model", "resolve_models",
+    "ModelSpec", "BUILTIN_MODELS", "DEFAULT_MODELS", "parse_model", "resolve_models",
     "OLSFit", "ols", "stack_segments", "StepwiseResult", "stepwise",
     "DerivativeTable", "EstimationResult", "results_frame",
 ]

@@ -17,7 +17,6 @@ combined interval t·sqrt(σ_ee² + σ_fd²) is a warning in both results.
 from __future__ import annotations
 
 import dataclasses
-import re
 import warnings
 from typing import Any, Callable, Sequence
 
@@ -27,23 +26,16 @@ from ..aircraft import AircraftConfig
 from ..errors import ConfigError, DataQualityWarning, EstimationError, IdentifiabilityWarning
 from ..flight import FlightData
 from ..settings import EstimationSettings
+from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2
 from .coefficients import CoefficientData, segment_coefficients, segment_range
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
-from .results import DerivativeTable, EstimationResult
+from .results import DerivativeTable, EstimationResult, is_bias_parameter
 from .stepwise import stepwise
 
-#: |r| between two regressors above which the pair is reported as collinear
-COLLINEAR_R = 0.9
-#: R² below which a fit is reported as poor
-POOR_R2 = 0.5
 #: peak-to-peak control deflection (rad) / rate (rad/s) that counts as excitation of an axis
-_EXCITE_CONTROL = np.radians(0.5)
-_EXCITE_RATE = np.radians(3.0)
-_AXIS_CONTROLS = {"longitudinal": ("de", "de_left", "de_right"),
-                  "lateral": ("da", "dr", "da_left", "da_right")}
-_BIAS = re.compile(r"_0(_s\d+)?$")
-_AXIS_RATES = {"longitudinal": ("q",), "lateral": ("p", "r")}
+EXCITE_CONTROL_RAD = np.radians(0.5)
+EXCITE_RATE_RADPS = np.radians(3.0)
 
 
 def check_settings(settings: EstimationSettings) -> None:
@@ -67,9 +59,9 @@ def check_settings(settings: EstimationSettings) -> None:
 def excited_axes(data: CoefficientData) -> tuple[str, ...]:
     """Axes whose controls or rates move in a segment (peak-to-peak ≥ 0.5° or 3°/s)."""
     out = []
-    for ax in ("longitudinal", "lateral"):
-        ctl = any(k in data and np.ptp(data[k]) >= _EXCITE_CONTROL for k in _AXIS_CONTROLS[ax])
-        rate = any(k in data and np.ptp(data[k]) >= _EXCITE_RATE for k in _AXIS_RATES[ax])
+    for ax in AXES:
+        ctl = any(k in data and np.ptp(data[k]) >= EXCITE_CONTROL_RAD for k in AXIS_CONTROLS[ax])
+        rate = any(k in data and np.ptp(data[k]) >= EXCITE_RATE_RADPS for k in AXIS_RATES[ax])
         if ctl or rate:
             out.append(ax)
     return tuple(out)
@@ -362,7 +354,7 @@ def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[Estimatio
     agree: dict[str, dict[str, Any]] = {}
     msgs = []
     for n in ta.names:
-        if n not in tb.names or _BIAS.search(n):
+        if n not in tb.names or is_bias_parameter(n):
             continue
         d = ta.value(n) - tb.value(n)
         sig = float(np.hypot(ta.se(n), tb.se(n)))

@@ -63,6 +63,7 @@ import numpy as np
 from ..channels import CANONICAL
 from ..dsp.fourier import fourier_transform
 from ..errors import ConfigError, EstimationError, IdentifiabilityWarning
+from ..vocabulary import COLLINEAR_R, POOR_R2
 from .results import DerivativeTable, EstimationResult
 
 __all__ = ["fit_frequency_domain", "fit_state_space_row", "state_row_problem", "input_zoh_mask", "frequency_grid",
@@ -77,7 +78,6 @@ STATE_ROW_PREFIX: dict[str, str] = {
     "beta": "Y", "v": "Y", "p": "L", "r": "N",
 }
 
-_COLLINEAR = 0.9  # |r| above which regressors are reported collinear (design.md)
 
 
 def frequency_grid(freq_min_hz: float, freq_max_hz: float, freq_step_hz: float) -> np.ndarray:
@@ -464,13 +464,13 @@ def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[
     corr = sol["corr"]
     for i in range(p):
         for j in range(i + 1, p):
-            if abs(corr[i, j]) > _COLLINEAR:
+            if abs(corr[i, j]) > COLLINEAR_R:
                 warn.append(f"{model or 'fd'}: regressors {names[i]} and {names[j]} are collinear in the frequency "
                             f"band (r = {corr[i, j]:.3f})")
     for i, n in enumerate(names):
         if se[i] > abs(theta[i]):
             warn.append(f"{model or 'fd'}: {n} is poorly determined (stderr {se[i]:.3g} > |value| {abs(theta[i]):.3g})")
-    if np.isfinite(sol["r2"]) and sol["r2"] < 0.5:
+    if np.isfinite(sol["r2"]) and sol["r2"] < POOR_R2:
         warn.append(f"{model or 'fd'}: poor frequency-domain fit (R² = {sol['r2']:.3f})")
     if emit_warnings:
         for w in warn:

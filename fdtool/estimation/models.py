@@ -34,6 +34,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from ..errors import ConfigError
+from ..vocabulary import AXES, AXIS_COEFFICIENTS, AXIS_REGRESSORS
+from ..vocabulary import DEFAULT_MODELS as DEFAULT_FITTED
 
 COEFFICIENT_OUTPUTS = ("CX", "CY", "CZ", "CL", "CD", "Cl", "Cm", "Cn")
 COEFFICIENT_REGRESSORS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr", "de_left", "de_right",
@@ -53,8 +55,6 @@ STATE_REGRESSORS: dict[str, str] = {
     "theta": "rad", "phi": "rad", "de": "rad", "da": "rad", "dr": "rad", "de_left": "rad",
     "de_right": "rad", "da_left": "rad", "da_right": "rad", "df": "rad", "throttle": "1",
 }
-LONGITUDINAL = ("CX", "CZ", "CL", "CD", "Cm")
-LATERAL = ("CY", "Cl", "Cn")
 
 
 @dataclass(frozen=True)
@@ -150,7 +150,7 @@ def _divide(num: str, den: str) -> str:
 def _axis_of(output: str) -> str:
     if output in STATE_OUTPUTS:
         return STATE_OUTPUTS[output][1]
-    return "lateral" if output in LATERAL else "longitudinal"
+    return "lateral" if output in AXIS_COEFFICIENTS["lateral"] else "longitudinal"
 
 
 def _make(name: str, output: str, regressors: Sequence[str], intercept: bool = True,
@@ -165,13 +165,10 @@ def _make(name: str, output: str, regressors: Sequence[str], intercept: bool = T
     return ModelSpec(name, output, tuple(regressors), bool(intercept), form, axis or _axis_of(output))
 
 
-_LON_REG = ("alpha", "q", "de")
-_LAT_REG = ("beta", "p", "r", "da", "dr")
-
-#: the built-in models by name
-DEFAULT_MODELS: dict[str, ModelSpec] = {
-    **{c: _make(c, c, _LON_REG) for c in ("CZ", "CX", "CL", "CD", "Cm")},
-    **{c: _make(c, c, _LAT_REG) for c in ("CY", "Cl", "Cn")},
+#: the built-in models by name (the coefficients of each axis on its default regressors, and the
+#: state-space rows); :data:`fdtool.vocabulary.DEFAULT_MODELS` says which are fitted when none is named
+BUILTIN_MODELS: dict[str, ModelSpec] = {
+    **{c: _make(c, c, AXIS_REGRESSORS[ax]) for ax in AXES for c in AXIS_COEFFICIENTS[ax]},
     # state-space rows (seed 000 eqs. 1-2): alpha, u, q states and the controls
     "alpha_dot": _make("alpha_dot", "alpha_dot", ("alpha", "u", "q", "de")),
     "u_dot": _make("u_dot", "u_dot", ("alpha", "u", "q", "theta", "de")),
@@ -180,11 +177,8 @@ DEFAULT_MODELS: dict[str, ModelSpec] = {
     "p_dot": _make("p_dot", "p_dot", ("beta", "p", "r", "da", "dr")),
     "r_dot": _make("r_dot", "r_dot", ("beta", "p", "r", "da", "dr")),
 }
-#: fitted when no model is named, per excited axis
-DEFAULT_SELECTION: dict[str, tuple[str, ...]] = {
-    "longitudinal": ("CZ", "CX", "Cm"),
-    "lateral": ("CY", "Cl", "Cn"),
-}
+#: the name this table had before :data:`BUILTIN_MODELS` (kept for one release)
+DEFAULT_MODELS = BUILTIN_MODELS
 
 
 def parse_model(text: str, where: str = "estimation.models") -> ModelSpec:
@@ -243,7 +237,7 @@ def configured_models(extra: Mapping[str, Any] | None, where: str = "aircraft co
 
 
 def resolve_models(names: Sequence[str], extra: Mapping[str, Any] | None = None,
-                   axes: Iterable[str] = ("longitudinal", "lateral"),
+                   axes: Iterable[str] = AXES,
                    where: str = "aircraft config") -> list[ModelSpec]:
     """The models to fit.
 
@@ -261,17 +255,17 @@ def resolve_models(names: Sequence[str], extra: Mapping[str, Any] | None = None,
     if not names:
         if conf:
             return list(conf.values())
-        return [DEFAULT_MODELS[n] for ax in axes for n in DEFAULT_SELECTION.get(ax, ())]
+        return [BUILTIN_MODELS[n] for ax in axes for n in DEFAULT_FITTED.get(ax, ())]
     out = []
     for n in names:
         if "~" in n:
             out.append(parse_model(n))
         elif n in conf:
             out.append(conf[n])
-        elif n in DEFAULT_MODELS:
-            out.append(DEFAULT_MODELS[n])
+        elif n in BUILTIN_MODELS:
+            out.append(BUILTIN_MODELS[n])
         else:
-            raise ConfigError(f"estimation.models: unknown model {n!r} (defaults: {', '.join(DEFAULT_MODELS)}"
+            raise ConfigError(f"estimation.models: unknown model {n!r} (built in: {', '.join(BUILTIN_MODELS)}"
                               f"{'; configured: ' + ', '.join(conf) if conf else ''})")
     return out
 

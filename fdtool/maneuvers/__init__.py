@@ -5,11 +5,19 @@ flight with sliding windows (:mod:`fdtool.maneuvers.features`), merges the
 windows that pass into maneuvers, recognises the input type and rates each
 maneuver with its evidence (:mod:`fdtool.maneuvers.detect`).
 ``manual_segments(ranges, flight)`` rates user-given time ranges instead.
+
+Modules: ``features`` (window features, pure), ``view`` (the flight as detection
+reads it, trims), ``axes`` (channels of each axis), ``inputs`` (input-type
+recognition), ``rating`` (a segment's rating and predicted standard errors),
+``detect`` (boundaries, detection, manual ranges), ``windows`` (estimation windows).
+The :class:`Segment` type is :class:`fdtool.vocabulary.Segment`.
 """
 
-from .detect import classify_input, detect_maneuvers, manual_segments, parse_ranges, predicted_stderr
+from ..vocabulary import Segment
+from .detect import detect_maneuvers, manual_segments, parse_ranges
 from .features import WindowFeatures, noise_std, window_features
-from .segment import Segment
+from .inputs import classify_input
+from .rating import predicted_stderr
 
 __all__ = [
     "Segment", "detect_maneuvers", "manual_segments", "classify_input", "parse_ranges", "predicted_stderr",

@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .estimation import METHOD_COLOURS  # noqa: E402  (the flight report's colours per method)
+from .estimation import METHOD_COLOURS  # (the flight report's colours per method)
 
 
 def plot_campaign(rows: Sequence[Mapping[str, Any]], parameter: str, condition: str | None = None,

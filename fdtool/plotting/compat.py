@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Callable, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from ..channels import CANONICAL  # noqa: E402
+from ..channels import CANONICAL
 
 _DISPLAY = {"rad": (180.0 / np.pi, "deg"), "m/s": (1.0, "m/s"), "m": (1.0, "m")}
 

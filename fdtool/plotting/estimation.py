@@ -4,15 +4,12 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-from ..estimation.results import is_bias_parameter  # noqa: E402
+from ..estimation.results import is_bias_parameter
 
 #: colour of each estimation method in every figure
 METHOD_COLOURS = {"ee": "tab:blue", "fd": "tab:orange"}

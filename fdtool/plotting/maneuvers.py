@@ -4,21 +4,19 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from ..vocabulary import AXES, AXIS_ATTITUDE, AXIS_CONTROLS, AXIS_RESPONSES
 
 #: rating -> colour of the segment band
 RATING_COLOURS = {"good": "#2ca02c", "usable": "#ff7f0e", "poor": "#d62728"}
 
 #: axis -> (controls, responses) drawn in its panel, in degrees / deg/s
-AXIS_CHANNELS = {
-    "longitudinal": (("de", "de_left", "de_right"), ("alpha", "q", "theta")),
-    "lateral": (("da", "dr", "da_left", "da_right"), ("beta", "p", "r", "phi")),
-}
+AXIS_CHANNELS = {axis: (AXIS_CONTROLS[axis],
+                         tuple(c for c in AXIS_RESPONSES[axis] if c not in ("ax", "ay", "az")) + AXIS_ATTITUDE[axis])
+                 for axis in AXES}
 
 
 def _seg(s: Any) -> dict:

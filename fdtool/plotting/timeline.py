@@ -4,13 +4,10 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
 
 #: rating -> face colour of the segment band
 RATING_COLOURS = {"good": "#2ca02c", "usable": "#ff7f0e", "poor": "#d62728", "manual": "#1f77b4"}

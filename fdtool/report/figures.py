@@ -23,12 +23,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from ..errors import DataQualityWarning  # noqa: E402
-from ..parallel import fork_start, local_processes  # noqa: E402
+from ..errors import DataQualityWarning
+from ..parallel import fork_start, local_processes
 
 #: matplotlib settings of every report figure (see the module notes)
 REPORT_STYLE = {"axes.titley": 1.0, "axes.titlepad": 4.0}
