@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from fdtool.io import write
-from fdtool.pipeline import run_batch
+from fdtool.batch import run_batch
 from fdtool.settings import Settings
 from fdtool.sim.simulate import simulate_flight
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -18,14 +19,18 @@ from typing import Any, Sequence
 from .aircraft import AircraftConfig, load_aircraft
 from .errors import ConfigError, FdtoolError, WorkerError
 from .executors import JobFailed
-from .pipeline import FlightOutcome, ProgressFn, aircraft_hash, flight_id_of, process_flight
+from .outcome import FlightOutcome, aircraft_hash, flight_id_of
+from .pipeline import process_flight
 from .settings import Settings
 from .version import __version__
 
 
-@dataclass
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
 class BatchResult:
-    """The outcome of a batch: one :class:`FlightOutcome` per input, in input order.
+    """The outcome of a batch: one :class:`FlightOutcome` per input, in input order (frozen).
 
     Attributes
     ----------
@@ -38,7 +43,7 @@ class BatchResult:
         Campaign report path ("" when not written).
     """
 
-    outcomes: list[FlightOutcome]
+    outcomes: tuple[FlightOutcome, ...]
     out_dir: str = ""
     summary_csv: str = ""
     report_html: str = ""
@@ -97,9 +102,8 @@ def _preload() -> None:
 
 def _job(args: tuple) -> dict[str, Any]:
     """One flight in a worker process (top level so that it pickles)."""
-    path, aircraft, settings, out_dir, overwrite, command_line, progress = args
-    o = process_flight(path, aircraft, settings, out_dir, overwrite=overwrite, command_line=command_line,
-                       progress=progress)
+    path, aircraft, settings, out_dir, overwrite, command_line = args
+    o = process_flight(path, aircraft, settings, out_dir, overwrite=overwrite, command_line=command_line)
     return o.to_dict()
 
 
@@ -115,8 +119,7 @@ def _up_to_date(out_dir: Path, settings_hash: str, aircraft_sha: str) -> dict[st
             continue
         if (o.status == "ok" and o.settings_hash == settings_hash and o.fdtool_version == __version__
                 and o.aircraft_sha256 == aircraft_sha and (p.parent / "derivatives.csv").exists()):
-            o.out_dir = str(p.parent)
-            done[o.input_sha256] = o
+            done[o.input_sha256] = dataclasses.replace(o, out_dir=str(p.parent))
     return done
 
 
@@ -152,8 +155,6 @@ def run_batch(
     campaign: bool = True,
     timeout_s: float | None = None,
     command_line: str = "",
-    progress: ProgressFn | None = None,
-    stage_progress: ProgressFn | None = None,
 ) -> BatchResult:
     """Identify many flights, one isolated job each, and write the campaign summary.
 
@@ -188,10 +189,10 @@ def run_batch(
         (local executor; the flights then always run in worker processes).
     command_line : str
         Recorded in each ``outcome.json``.
-    progress : callable, optional
-        Receives one line per finished flight ("[3/20] f4_003: ok (2.1 s)").
-    stage_progress : callable, optional
-        Receives stage messages ("f4_003: estimation") when flights run in this process.
+
+    Progress goes to the ``fdtool.batch`` logger, one INFO line per finished flight
+    ("[3/20] f4_003: ok (2.1 s)"); flights run in this process also log their stages
+    (``fdtool.pipeline``).
 
     Returns
     -------
@@ -204,7 +205,7 @@ def run_batch(
     OutputError
         ``out_dir`` cannot be created or written (read-only, full, permission denied).
     """
-    from .executors import SerialExecutor, make_executor
+    from .executors import make_executor
     from .io.atomic import sweep_stale
     from .outputs import prepare_results_root
 
@@ -234,17 +235,14 @@ def run_batch(
         if sha and sha in done:
             o = dataclasses.replace(done[sha], status="skipped", input_path=str(p))
             outcomes[i] = o
-            if progress:
-                progress(f"[{i + 1}/{len(paths)}] {o.flight_id}: up to date, skipped")
+            log.info("[%d/%d] %s: up to date, skipped", i + 1, len(paths), o.flight_id)
         else:
             todo.append(i)
 
     n_done = len(paths) - len(todo)
     _preload()
     with ex:
-        # stage-by-stage progress only when the flights run here (a callback does not travel to workers)
-        sp = stage_progress if isinstance(ex, SerialExecutor) else None
-        args = [(str(paths[i]), ac, settings, str(out_root), overwrite, command_line, sp) for i in todo]
+        args = [(str(paths[i]), ac, settings, str(out_root), overwrite, command_line) for i in todo]
         for k, d in ex.map_unordered(_job, args):
             i = todo[k]
             if isinstance(d, JobFailed):
@@ -256,16 +254,16 @@ def run_batch(
                 o = FlightOutcome.from_dict(d)
             outcomes[i] = o
             n_done += 1
-            if progress:
-                msg = "ok" if o.status == "ok" else f"FAILED: {o.error}"
-                progress(f"[{n_done}/{len(paths)}] {o.flight_id}: {msg} ({o.timings.get('total', 0.0):.1f} s)")
-    result = BatchResult([o for o in outcomes if o is not None], out_dir=str(out_root))
+            msg = "ok" if o.status == "ok" else f"FAILED: {o.error}"
+            log.info("[%d/%d] %s: %s (%.1f s)", n_done, len(paths), o.flight_id, msg, o.timings.get("total", 0.0))
+    result = BatchResult(tuple(o for o in outcomes if o is not None), out_dir=str(out_root))
     # when every flight failed on its input nothing was analysed: a campaign summary of only failures
     # would replace the summary of an earlier batch in this folder for nothing
     if campaign and result.exit_code != 2:
         from .report.campaign import write_campaign
 
-        result.summary_csv, result.report_html = write_campaign(result, settings=settings, aircraft=ac)
+        summary_csv, report_html = write_campaign(result, settings=settings, aircraft=ac)
+        result = dataclasses.replace(result, summary_csv=summary_csv, report_html=report_html)
     return result
 
 

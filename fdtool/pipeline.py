@@ -1,265 +1,99 @@
 """The pipeline: the one place where the stages are chained.
 
-``process_flight`` runs, for one log::
+:func:`process_flight` runs, for one log, the stages in this order::
 
-    read → apply_mapping → resample → maneuvers → compat (reconstruct, on the maneuvers)
-         → estimate (on the corrected flight) → report
+    read → map, check controls, choose the analysis rate, resample   (prepare_flight)
+         → maneuvers (detected, or the manual ranges)                (find_maneuvers)
+         → compat (kinematic reconstruction on the maneuvers)        (check_compatibility)
+         → estimate (on the corrected flight)                        (fdtool.estimation.estimate)
+         → report (tables, figures, report.html; outcome.json)       (fdtool.report)
 
-and returns a :class:`FlightOutcome`.  Every stage is called through its public
-function (docs/interfaces.md); a stage that is not installed or fails gives a
-failed outcome with a one-line message naming the stage and the file, never a
-made-up result.  ``run_batch`` runs many flights through an executor
-(:mod:`fdtool.executors`), one isolated job per flight, resumable.
+and returns a frozen :class:`~fdtool.outcome.FlightOutcome`.  ``fdtool maneuvers``,
+``fdtool compat`` and ``fdtool estimate`` run this same chain and stop after their
+stage (``stop_after``); ``fdtool identify`` and ``fdtool batch`` run all of it, so the
+same flight and settings give the same numbers from every command.  A stage that fails
+gives a failed outcome with a one-line message naming the stage and the file, never a
+made-up result.  Progress and diagnostics go to the ``fdtool`` loggers (the CLI shows
+them through a :mod:`logging` handler).
 
-Outputs of a flight go to ``OUT/<flight_id>/`` through
-:func:`fdtool.io.atomic.atomic_directory`: they are written into a temporary
-folder and moved into place only when complete, so an interrupted or failed run
-leaves nothing half-written.
+Outputs of a flight go to ``OUT/<flight_id>/`` (or the exact folder ``dest``) through
+:func:`fdtool.io.atomic.atomic_directory`: they are written into a temporary folder
+and moved into place only when complete, so an interrupted or failed run leaves
+nothing half-written.  Many flights: :func:`fdtool.batch.run_batch`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import hashlib
-import json
+import contextlib
+import logging
 import os
 import time
 import traceback
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Iterator, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
-from .errors import (ConfigError, EstimationError, FdtoolError, MappingError, OutputError, OutputExistsError,
-                     ReaderError, os_error)
-from .io.atomic import FolderLock, check_writable
+from .channels import apply_mapping
+from .errors import (EstimationError, FdtoolError, MappingError, OutputError, OutputExistsError, ReaderError,
+                     os_error)
+from .estimation import estimate
+from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
+from .flight import FlightData
+from .io import input_sha256, read
+from .io.atomic import FolderLock, atomic_directory, check_writable
+from .kinematics import reconstruct
+from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
+from .maneuvers import detect_maneuvers, manual_segments
+from .outcome import INPUT_ERRORS, FlightOutcome, aircraft_hash, flight_id_of, one_line, unique_warnings
 from .outputs import flight_folder, safe_flight_id
-from .parallel import Worker
 from .settings import Settings
-from .version import __version__
+from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
-if TYPE_CHECKING:
-    import pandas as pd
+log = logging.getLogger(__name__)
 
-#: canonical channels every analysis needs (rates, specific forces, air data);
-#: the controls are checked separately (any of ``CONTROLS`` will do)
-REQUIRED_CHANNELS: tuple[str, ...] = ("p", "q", "r", "ax", "ay", "az", "V", "alpha")
-#: control channels, at least one of which must be present
-CONTROLS: tuple[str, ...] = ("de", "da", "dr", "de_left", "de_right", "da_left", "da_right")
+#: the stages a run can stop after, in order (``fdtool maneuvers``, ``compat``, ``estimate``, ``identify``)
+STAGES: tuple[str, ...] = ("maneuvers", "compat", "estimate", "report")
 
-ProgressFn = Callable[[str], None]
-
-
-class PipelineError(FdtoolError):
-    """A pipeline stage is unavailable or failed for a flight."""
-
-
-#: errors that mean "this input, this command line or this output folder cannot be used"
-#: (exit status 2 when every flight failed with one of them)
-INPUT_ERRORS = (ReaderError, MappingError, ConfigError, OutputError, OutputExistsError)
 #: most samples of a flight on the analysis time base (55 h at 100 Hz): more is a broken time
 #: column (a 1e30 s stamp) or an absurd rate, and would not fit in memory anyway
 MAX_ANALYSIS_SAMPLES = 2e7
 
+#: scale factors outside this range are not instrument errors but a failed reconstruction
+#: (an air-data scale error of more than about 20 % would be seen on the ground)
+SCALE_PLAUSIBLE = (0.8, 1.25)
 
-@dataclass
-class FlightOutcome:
-    """What happened to one flight.
+_RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
 
-    Attributes
-    ----------
-    flight_id : str
-        Identifier (the name of the flight's results folder).
-    input_path : str
-        The log file.
-    status : str
-        ``"ok"``, ``"failed"`` or ``"skipped"`` (up-to-date results found by a batch).
-    error : str
-        One-line reason of a failure ("" when ok).
-    error_type : str
-        Class name of the error (``ReaderError``, ``EstimationError``, ...).
-    stage : str
-        Stage that failed ("" when ok).
-    warnings : tuple of str
-        Every "this result may be wrong" message of every stage, in order, without repeats.
-    timings : dict
-        Wall time per stage, s.
-    fdtool_version, settings_hash, input_sha256, aircraft, aircraft_sha256 : str
-        Provenance; a batch skips a flight whose previous outcome has the same ones.
-    command_line : str
-        How the run was started.
-    out_dir : str
-        The flight's results folder ("" when nothing was written).
-    results : tuple of EstimationResult
-        Estimates (empty for failed flights and for outcomes read back from disk).
-    segments : tuple
-        The maneuvers used (and rated).
-    compat : object
-        :class:`~fdtool.kinematics.CompatibilityResult` or None.
-    flight : FlightData
-        The analysed (uniform, canonical, corrected) flight, or None.
-    summary : dict
-        Short facts for reports: duration, rate, channels, maneuver counts...
+#: canonical channels a run needs, by its last stage: maneuver detection uses what there is, the
+#: kinematic reconstruction needs its inputs (rates and specific forces), identification all of
+#: :data:`~fdtool.vocabulary.REQUIRED_CHANNELS`
+STAGE_CHANNELS: dict[str, tuple[str, ...]] = {"maneuvers": (), "compat": COMPAT_INPUTS,
+                                              "estimate": REQUIRED_CHANNELS, "report": REQUIRED_CHANNELS}
+
+
+class PipelineError(FdtoolError):
+    """A pipeline stage failed for a flight (the class :func:`identify` raises for an unknown error type)."""
+
+
+# -- the stages' glue: what the pipeline adds between the stages' public functions --------------
+
+def analysis_rate(flight: FlightData, settings: Settings) -> float:
+    """The analysis rate, Hz, chosen here only: ``resample.rate_hz``, or the fastest rate of the
+    :data:`~fdtool.vocabulary.REQUIRED_CHANNELS` (of every channel when the flight has none of them)
+    capped at ``resample.max_rate_hz``, so that every command picks the same rate for a flight.
+
+    Raises
+    ------
+    MappingError
+        No channel has two samples or more.
     """
-
-    flight_id: str
-    input_path: str
-    status: str
-    error: str = ""
-    error_type: str = ""
-    stage: str = ""
-    warnings: tuple[str, ...] = ()
-    timings: dict[str, float] = field(default_factory=dict)
-    fdtool_version: str = __version__
-    settings_hash: str = ""
-    input_sha256: str = ""
-    aircraft: str = ""
-    aircraft_sha256: str = ""
-    command_line: str = ""
-    out_dir: str = ""
-    results: tuple[Any, ...] = ()
-    segments: tuple[Any, ...] = ()
-    compat: Any = None
-    flight: Any = None
-    summary: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """True unless the flight failed."""
-        return self.status != "failed"
-
-    @property
-    def is_input_error(self) -> bool:
-        """The failure was the input's fault (unreadable, missing channels, bad config)."""
-        return self.status == "failed" and self.error_type in {e.__name__ for e in INPUT_ERRORS}
-
-    def table(self) -> "pd.DataFrame":
-        """All estimates as one frame (see :func:`fdtool.report.tables.derivatives_frame`); read back
-        from ``derivatives.csv`` for outcomes loaded from disk."""
-        from .report.tables import derivatives_frame
-
-        if self.results:
-            return derivatives_frame(self.results)
-        if self.out_dir and (Path(self.out_dir) / "derivatives.csv").exists():
-            import pandas as pd
-
-            return pd.read_csv(Path(self.out_dir) / "derivatives.csv")
-        return derivatives_frame(())
-
-    def to_dict(self) -> dict[str, Any]:
-        """The content of ``outcome.json`` (JSON-ready; no arrays)."""
-        return {
-            "flight_id": self.flight_id,
-            "input_path": self.input_path,
-            "status": self.status,
-            "error": self.error,
-            "error_type": self.error_type,
-            "stage": self.stage,
-            "warnings": list(self.warnings),
-            "timings_s": {k: round(float(v), 6) for k, v in self.timings.items()},
-            "fdtool_version": self.fdtool_version,
-            "settings_hash": self.settings_hash,
-            "input_sha256": self.input_sha256,
-            "aircraft": self.aircraft,
-            "aircraft_sha256": self.aircraft_sha256,
-            "command_line": self.command_line,
-            "out_dir": self.out_dir,
-            "summary": self.summary,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "FlightOutcome":
-        """Rebuild from ``outcome.json`` (without the in-memory results)."""
-        return cls(
-            flight_id=str(d.get("flight_id", "")), input_path=str(d.get("input_path", "")),
-            status=str(d.get("status", "failed")), error=str(d.get("error", "")),
-            error_type=str(d.get("error_type", "")), stage=str(d.get("stage", "")),
-            warnings=tuple(d.get("warnings", ())), timings=dict(d.get("timings_s", {})),
-            fdtool_version=str(d.get("fdtool_version", "")), settings_hash=str(d.get("settings_hash", "")),
-            input_sha256=str(d.get("input_sha256", "")), aircraft=str(d.get("aircraft", "")),
-            aircraft_sha256=str(d.get("aircraft_sha256", "")), command_line=str(d.get("command_line", "")),
-            out_dir=str(d.get("out_dir", "")), summary=dict(d.get("summary", {})),
-        )
-
-    @classmethod
-    def load(cls, folder: str | Path) -> "FlightOutcome":
-        """Read ``folder/outcome.json``."""
-        p = Path(folder) / "outcome.json"
-        try:
-            d = json.loads(p.read_text())
-        except (OSError, ValueError, RecursionError) as e:
-            raise ReaderError(f"{p}: cannot read outcome ({_one_line(e)[:200]})") from None
-        if not isinstance(d, dict):
-            raise ReaderError(f"{p}: not a flight outcome (a JSON object expected)")
-        try:
-            return cls.from_dict(d)
-        except (TypeError, ValueError, AttributeError) as e:
-            raise ReaderError(f"{p}: not a flight outcome ({_one_line(e)[:200]})") from None
-
-
-def aircraft_hash(aircraft: AircraftConfig) -> str:
-    """sha256 (first 16 hex) of the aircraft config's canonical JSON form (not its file path)."""
-    blob = json.dumps(aircraft.to_dict(), sort_keys=True, separators=(",", ":"), default=str).encode()
-    return hashlib.sha256(blob).hexdigest()[:16]
-
-
-def file_sha256(path: str | Path) -> str:
-    """sha256 of a file (``fdtool.io.sha256_file`` when the I/O package provides it)."""
-    try:
-        from .io import sha256_file
-
-        return sha256_file(path)
-    except ImportError:  # pragma: no cover - the I/O package is part of fdtool
-        h = hashlib.sha256()
-        with open(path, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-        return h.hexdigest()
-
-
-def flight_id_of(path: str | Path) -> str:
-    """Flight identifier a path gets before it is read (file name up to the first dot, made safe
-    by :func:`fdtool.outputs.safe_flight_id`), the same rule as :attr:`FlightData.flight_id` for
-    files without an id of their own."""
-    return safe_flight_id(Path(str(path)).name.split(".")[0])
-
-
-def _stage(name: str, module: str, attr: str) -> Callable[..., Any]:
-    """The public function of a stage, or a clear error when the stage is not available."""
-    import importlib
-
-    try:
-        return getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as e:
-        raise PipelineError(f"stage {name!r} is not available ({module}.{attr}: {e})") from None
-
-
-def _uniq(items: Iterable[str]) -> tuple[str, ...]:
-    """Warnings without repeats, in order.
-
-    A stage's warning usually arrives twice (through ``warnings.warn`` and in its
-    result's ``warnings``) with different prefixes; the message after the
-    ``"<where>: "`` prefix decides what is a repeat, and the first one is kept.
-    """
-    seen: dict[str, str] = {}
-    for s in items:
-        s = " ".join(str(s).split())
-        if not s:
-            continue
-        body = s.split(": ", 1)[1] if ": " in s else s
-        if body not in seen:
-            seen[body] = s
-    return tuple(seen.values())
-
-
-def _analysis_rate(flight: Any, settings: Settings, names: Sequence[str]) -> float:
-    """The analysis rate, Hz: the setting, or the fastest required channel's rate capped at ``max_rate_hz``."""
     rs = settings.resample
     if rs.rate_hz and rs.rate_hz > 0:
         return float(rs.rate_hz)
-    rates = [flight[n].rate_hz for n in names if n in flight and flight[n].samples > 1]
+    names = [n for n in REQUIRED_CHANNELS if n in flight] or list(flight.names)
+    rates = [flight[n].rate_hz for n in names if flight[n].samples > 1]
     rates = [r for r in rates if r and r == r]
     if not rates:
         raise MappingError(f"{flight.meta.get('path', flight.flight_id)}: cannot tell the sample rate of the channels")
@@ -267,12 +101,20 @@ def _analysis_rate(flight: Any, settings: Settings, names: Sequence[str]) -> flo
     return float(round(min(max(rates), rs.max_rate_hz), 6))
 
 
-#: scale factors outside this range are not instrument errors but a failed reconstruction
-#: (an air-data scale error of more than about 20 % would be seen on the ground)
-SCALE_PLAUSIBLE = (0.8, 1.25)
+def check_controls(flight: FlightData, where: str | Path) -> None:
+    """The controls are checked here only: at least one of :data:`~fdtool.vocabulary.CONTROLS`.
+
+    Raises
+    ------
+    MappingError
+        No control channel after mapping (naming the file and how to map one).
+    """
+    if not any(c in flight for c in CONTROLS):
+        raise MappingError(f"{where}: no control channel found (need one of {', '.join(CONTROLS)}; "
+                           f"map it under [channels.<name>] in the aircraft config)")
 
 
-def merge_ranges(segments: Sequence[Any]) -> list[tuple[float, float]]:
+def merge_ranges(segments: Sequence[Segment]) -> list[tuple[float, float]]:
     """Time ranges (s) of the segments with overlaps merged, in time order.
 
     A multi-axis maneuver is found once per axis; fitting its time range twice
@@ -288,10 +130,7 @@ def merge_ranges(segments: Sequence[Any]) -> list[tuple[float, float]]:
     return out
 
 
-_RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
-
-
-def compat_segments(segments: Sequence[Any], max_segments: int) -> list[Any]:
+def compat_segments(segments: Sequence[Segment], max_segments: int) -> list[Segment]:
     """The maneuvers the compatibility fit uses: at most ``max_segments`` (0 = all).
 
     The best rated first (then the higher signal-to-noise ratio), returned in time
@@ -301,10 +140,9 @@ def compat_segments(segments: Sequence[Any], max_segments: int) -> list[Any]:
     if max_segments <= 0 or len(segs) <= max_segments:
         return segs
 
-    def key(i_s: tuple[int, Any]) -> tuple[int, float, int]:
+    def key(i_s: tuple[int, Segment]) -> tuple[int, float, int]:
         i, s = i_s
-        snr = float(getattr(s, "snr", 0.0) or 0.0)
-        return (_RATING_ORDER.get(getattr(s, "rating", "usable"), 1), -snr, i)
+        return (_RATING_ORDER.get(s.rating, 1), -float(s.snr or 0.0), i)
 
     best = sorted(enumerate(segs), key=key)[:max_segments]
     return [s for _, s in sorted(best, key=lambda i_s: i_s[0])]
@@ -327,391 +165,37 @@ def implausible_corrections(compat: Any) -> list[str]:
     return bad
 
 
-def _load_truth(path: Path) -> dict | None:
-    """The simulator's ``<log>.truth.json`` beside the log, when there is one."""
-    p = Path(str(path) + ".truth.json")
-    if not p.exists():
-        return None
-    try:
-        return json.loads(p.read_text())
-    except (OSError, ValueError):
-        return None
+# -- one flight --------------------------------------------------------------------------
 
+class _Record:
+    """What a run collects while its stages run: the current stage, timings and warnings.
 
-def process_flight(
-    path: str | Path,
-    aircraft: AircraftConfig | str | Path,
-    settings: Settings | None = None,
-    out_dir: str | Path | None = None,
-    *,
-    overwrite: bool = False,
-    command_line: str = "",
-    progress: ProgressFn | None = None,
-) -> FlightOutcome:
-    """Identify one flight: every stage, then (when ``out_dir`` is given) the outputs.
-
-    Parameters
-    ----------
-    path : str or Path
-        Log file (any format :func:`fdtool.read` knows).
-    aircraft : AircraftConfig or path
-        Aircraft config (geometry, mass, channel map).
-    settings : Settings, optional
-        Analysis settings (defaults when None).  Manual maneuvers are
-        ``settings.maneuvers.segments``; methods ``settings.estimation.methods``.
-    out_dir : str or Path, optional
-        Results root; the flight's outputs go to ``out_dir/<flight_id>/``.  Nothing is
-        written when None (the Python API's default).
-    overwrite : bool
-        Replace an existing ``out_dir/<flight_id>/``; otherwise the flight fails
-        with a message saying so before any analysis.
-    command_line : str
-        Recorded in ``outcome.json``.
-    progress : callable, optional
-        Called with short messages ("f4_doublets: estimating") as stages start.
-
-    Returns
-    -------
-    FlightOutcome
-        ``status`` ``"ok"`` or ``"failed"`` (with ``error``, ``error_type`` and
-        ``stage``); a failure never raises, so a batch goes on with other flights.
+    Collected here and put into the :class:`FlightOutcome` once, at the end.
     """
-    # One BLAS thread: the flight's matrices are small (multithreading them gained nothing,
-    # measured), and the other core is busy with this flight's forked workers or, in a
-    # batch, another flight; OpenBLAS threads competing with those for the cores made the
-    # least-squares fits three times slower.
-    from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1, user_api="blas"):
-        return _process_flight(path, aircraft, settings, out_dir, overwrite, command_line, progress)
+    def __init__(self, flight_id: str) -> None:
+        self.flight_id = flight_id
+        self.stage = "setup"
+        self.timings: dict[str, float] = {}
+        self.warnings: list[str] = []
 
-
-def _process_flight(path: str | Path, aircraft: AircraftConfig | str | Path, settings: Settings | None,
-                    out_dir: str | Path | None, overwrite: bool, command_line: str,
-                    progress: ProgressFn | None) -> FlightOutcome:
-    """:func:`process_flight` (its BLAS thread limit set)."""
-    settings = settings or Settings()
-    path = Path(path)
-    fid = flight_id_of(path)
-    out = FlightOutcome(flight_id=fid, input_path=str(path), status="failed",
-                        settings_hash=settings.hash(), command_line=command_line)
-    collected: list[str] = []
-    stage = "setup"
-
-    def say(msg: str) -> None:
-        if progress is not None:
-            progress(f"{out.flight_id}: {msg}")
-
-    def timed(name: str, fn: Callable[..., Any], *a: Any, **kw: Any) -> Any:
-        nonlocal stage
-        stage = name
-        say(name)
+    @contextlib.contextmanager
+    def step(self, name: str) -> Iterator[None]:
+        """Run one stage: log it, time it, keep its warnings (prefixed with its name)."""
+        self.stage = name
+        log.info("%s: %s", self.flight_id, name)
         t0 = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                return fn(*a, **kw)
+                yield
             finally:
-                out.timings[name] = out.timings.get(name, 0.0) + time.perf_counter() - t0
-                collected.extend(_prefixed(name, w.message) for w in caught)
+                self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t0
+                self.warnings.extend(_prefixed(name, w.message) for w in caught)
 
-    def need(name: str, module: str, attr: str) -> Callable[..., Any]:
-        nonlocal stage
-        stage = name
-        return _stage(name, module, attr)
-
-    t_all = time.perf_counter()
-    early: Any = None  # the flight's figures, once started
-    histories: Any = None  # the worker computing the estimate histories, once started
-    history_keys: list[tuple[str, str]] = []
-    lock: Any = None  # the lock of the flight's results folder, held from the read to the publication
-    try:
-        settings.validate()
-        ac = timed("aircraft", load_aircraft, aircraft)
-        out.aircraft = ac.name
-        out.aircraft_sha256 = aircraft_hash(ac)
-        from .io import input_sha256
-
-        # what the input is (file, folder of topic files, glob) is settled before it is hashed or
-        # read: a named pipe or a device would hang both
-        out.input_sha256 = timed("input", input_sha256, path)
-        read = need("read", "fdtool.io", "read")
-        raw = timed("read", read, path)
-        # the id may come from inside the file: it becomes a folder name only once made safe
-        out.flight_id = safe_flight_id(raw.flight_id or fid)
-        dest = None
-        if out_dir is not None:
-            stage = "output"
-            check_writable(out_dir)  # a read-only or full disk is found now, not after the analysis
-            dest = flight_folder(out_dir, out.flight_id)
-            # taken before the analysis, so that a second run of the same flight into the same
-            # folder fails now (not after its analysis) and can never replace this one's results
-            lock = FolderLock(dest).acquire()
-            if os.path.lexists(dest) and not overwrite:
-                raise OutputExistsError(f"{dest} exists; use --overwrite to replace it")
-
-        from .channels import apply_mapping
-
-        mapped = timed("mapping", apply_mapping, raw, ac, required=REQUIRED_CHANNELS)
-        if not any(c in mapped for c in CONTROLS):
-            raise MappingError(f"{path}: no control channel found (need one of {', '.join(CONTROLS)}; "
-                               f"map it under [channels.<name>] in the aircraft config)")
-        rate = _analysis_rate(mapped, settings, REQUIRED_CHANNELS)
-        n_samples = float(mapped.duration) * rate
-        if not n_samples <= MAX_ANALYSIS_SAMPLES:
-            raise ReaderError(f"{path}: {mapped.duration:.6g} s at {rate:g} Hz is {n_samples:.3g} samples, more than "
-                              f"the {MAX_ANALYSIS_SAMPLES:.0e} an analysis takes; check the log's time column "
-                              f"(a bad time stamp?) or lower resample.rate_hz")
-        flight = timed("resample", mapped.resample, rate, method=settings.resample.method,
-                       band_hz=settings.resample.band_hz)
-        # the log as read and as mapped are not needed any more: free them (an hour at 100 Hz is
-        # gigabytes, and the report's forked workers would carry them)
-        logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
-        del raw, mapped
-
-        # maneuvers first, then data compatibility on them: the kinematic fit needs the excitation
-        # the maneuvers give (instrument errors are not identifiable from trim), its cost grows with
-        # the data fitted, and each maneuver gets its own initial state (no drift over trim periods)
-        if settings.maneuvers.segments:
-            manual = need("maneuvers", "fdtool.maneuvers", "manual_segments")
-            segments = list(timed("maneuvers", manual, list(settings.maneuvers.segments), flight, ac,
-                                  settings.maneuvers))
-            usable = segments
-        else:
-            detect = need("maneuvers", "fdtool.maneuvers", "detect_maneuvers")
-            segments = list(timed("maneuvers", detect, flight, ac, settings.maneuvers))
-            usable = [s for s in segments if getattr(s, "rating", "usable") != "poor"]
-        out.segments = tuple(segments)
-        if not usable:
-            raise EstimationError(
-                f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
-                f"give maneuvers with --segment START:END or check [maneuvers] settings")
-
-        compat = None
-        if settings.compat.enabled:
-            reconstruct = need("compat", "fdtool.kinematics", "reconstruct")
-            fit_on = compat_segments(usable, settings.compat.max_segments)
-            if len(fit_on) < len(usable):
-                collected.append(f"compat: fitted on the {len(fit_on)} best of {len(usable)} usable maneuvers "
-                                 f"(compat.max_segments)")
-            compat = timed("compat", reconstruct, flight, ac, settings.compat, segments=merge_ranges(fit_on))
-            collected.extend(_prefixed("compat", w) for w in getattr(compat, "warnings", ()))
-            implausible = implausible_corrections(compat)
-            if implausible:
-                collected.append(
-                    f"compat: corrections not applied: {', '.join(implausible)} outside "
-                    f"[{SCALE_PLAUSIBLE[0]:g}, {SCALE_PLAUSIBLE[1]:g}]; the kinematic model does not explain "
-                    f"the air data (turbulence, wind, or a wrong sensor position?) - check compat.json")
-            elif settings.compat.apply and getattr(compat, "corrected", None) is not None:
-                flight = compat.corrected
-
-        if dest is not None and settings.report.figures:
-            # the flight's own figures need no estimate: a forked worker draws them on the other core
-            # while this one estimates (fdtool.parallel; drawn later, here, where forking is not safe)
-            from .report.figures import start_flight_figures
-
-            early = start_flight_figures(flight, segments, compat, settings.report.dpi)
-            # and each fd fit's estimate history starts on the other core as soon as the fit
-            # is done, while the next model is fitted (a forked worker that has the flight)
-            histories = Worker(functools.partial(_history_job, flight, ac, settings))
-
-        def fitted(r: Any) -> None:
-            if histories is not None and r.has_history:
-                histories.submit(r)
-                history_keys.append((r.model, r.method))
-
-        estimate = need("estimation", "fdtool.estimation", "estimate")
-        results = list(timed("estimation", estimate, flight, ac, usable, settings.estimation, on_result=fitted))
-        if not results:
-            raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
-        out.results = tuple(results)
-        for r in results:
-            collected.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
-        out.compat = compat
-        out.flight = flight
-        out.summary = _summary(logged, flight, ac, segments, usable, results, rate)
-        out.status = "ok"
-        out.warnings = _uniq(collected)
-
-        if dest is not None:
-            stage = "report"
-            say("writing report")
-            t0 = time.perf_counter()
-            from .io.atomic import atomic_directory
-            from .report import write_flight_outputs
-
-            with atomic_directory(dest, overwrite=overwrite, lock=lock) as tmp:
-                out.out_dir = str(dest)
-                out.timings["total"] = time.perf_counter() - t_all
-                with warnings.catch_warnings(record=True) as caught:
-                    warnings.simplefilter("always")
-                    # the estimate histories, computed during estimation, are drawn once they are
-                    # all done; the other figures start at once
-                    done: dict[tuple[str, str], tuple[Any, Any]] = {}
-
-                    def histories_ready() -> None:
-                        nonlocal histories
-                        if histories is not None:
-                            done.update(zip(history_keys, histories.results()))
-                            histories = None
-
-                    write_flight_outputs(out, tmp, settings=settings, aircraft=ac, truth=_load_truth(path),
-                                         report_started=t0,
-                                         history=functools.partial(_history_of, done, flight, ac, settings),
-                                         early=early, histories_ready=histories_ready)
-                early = None
-                extra = [f"report: {w.message}" for w in caught]
-                if extra:
-                    # figure-level problems are recorded but do not fail the flight
-                    out.warnings = _uniq(list(out.warnings) + extra)
-                    from .report import write_outcome
-
-                    write_outcome(out, tmp)
-    except (FdtoolError, OSError) as e:
-        if early is not None:
-            early.cancel()
-        if histories is not None:
-            histories.cancel()
-        if isinstance(e, OSError) and not isinstance(e, FdtoolError):
-            # the disk, not the analysis: writing the results (full, read-only) or reading the log
-            e = (OutputError if stage in ("output", "report") else ReaderError)(os_error(e, str(path)))
-        out.status, out.error, out.error_type, out.stage = "failed", _one_line(e), type(e).__name__, stage
-        out.warnings = _uniq(collected)
-        out.out_dir, out.results = "", ()
-    except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
-        if early is not None:
-            early.cancel()
-        if histories is not None:
-            histories.cancel()
-        tb = traceback.extract_tb(e.__traceback__)
-        where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
-        out.status, out.error_type, out.stage = "failed", type(e).__name__, stage
-        out.error = _one_line(f"internal error in stage {stage!r}{where}: {type(e).__name__}: {e}")
-        out.warnings = _uniq(collected)
-        out.out_dir, out.results = "", ()
-    finally:
-        if lock is not None:
-            lock.release()
-    out.timings["total"] = time.perf_counter() - t_all
-    return out
-
-
-#: samples between updates of the recursive estimate histories (0.25 s at 100 Hz), at least
-HISTORY_UPDATE_EVERY = 25
-#: most updates of one history (a plot shows no more; each update is one small least-squares solve)
-HISTORY_MAX_UPDATES = 60
-#: longest span of a history, s from the first maneuver: on long flights the estimates have long
-#: settled by then, and the cost of every update grows with the record
-HISTORY_MAX_SPAN_S = 300.0
-
-
-def history_span(result: Any) -> tuple[float, float]:
-    """Span (s) of a result's estimate history: from its first maneuver to its last, at most
-    :data:`HISTORY_MAX_SPAN_S`."""
-    t0 = min(float(s[0]) for s in result.segments)
-    return t0, min(max(float(s[1]) for s in result.segments), t0 + HISTORY_MAX_SPAN_S)
-
-
-def estimate_history(flight: Any, aircraft: AircraftConfig, result: Any, settings: Settings) -> Any:
-    """Recursive frequency-domain estimate history (seed 000 eqs. 13-14) of one ``fd`` result.
-
-    The recursive Fourier transform runs over :func:`history_span` (one continuous
-    record: each maneuver adds its information as it comes, as in the seed) with
-    the result's regressors and frequencies, updated at most :data:`HISTORY_MAX_UPDATES`
-    times.
-
-    Returns
-    -------
-    fdtool.estimation.recursive.EstimateHistory
-
-    Raises
-    ------
-    FdtoolError
-        The result is not a frequency-domain fit, or the record cannot be transformed.
-    """
-    import numpy as np
-
-    from .estimation import api as est_api
-    from .estimation.coefficients import segment_coefficients
-    from .estimation.models import regressor_signal, resolve_models
-    from .estimation.recursive import recursive_fd
-
-    if not result.has_history:
-        raise EstimationError(f"{result.model} ({result.method}): no frequency-domain fit to follow")
-    es = settings.estimation
-    spec = resolve_models((result.model,), aircraft.extra)[0]
-    data = segment_coefficients(flight, aircraft, [history_span(result)], es.smoothing)[0]
-    X = np.column_stack([regressor_signal(spec, g, data) for g in result.regressors])
-    y, ydot = est_api._fd_output(spec, data)
-    freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)
-    freqs = freqs[(freqs > 0) & (freqs < 0.5 / data.dt)]
-    every = max(HISTORY_UPDATE_EVERY, int(np.ceil(X.shape[0] / HISTORY_MAX_UPDATES)))
-    return recursive_fd(X, y, data.dt, freqs, list(result.table.names), update_every=every, y_dot_of=ydot,
-                        model=result.model, units=list(result.table.units), confidence=es.confidence,
-                        cov_type=es.cov_type, t0=float(data.time[0]))
-
-
-def _history_job(flight: Any, aircraft: AircraftConfig, settings: Settings, result: Any) -> tuple[Any, Any]:
-    """:func:`estimate_history` for the report, as ``(history, None)`` or ``(None, error)``.
-
-    Its warnings are not the flight's (the batch fits already gave theirs), as for every
-    figure job; an error becomes the history figure's "could not be drawn" warning.
-    """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            return estimate_history(flight, aircraft, result, settings), None
-        except FdtoolError as e:  # reported with the figure, never a failed flight
-            return None, e
-        except Exception as e:  # the same, as an error that surely crosses the process boundary
-            return None, FdtoolError(f"{type(e).__name__}: {e}")
-
-
-def _history_of(done: Mapping[tuple[str, str], tuple[Any, Any]], flight: Any, aircraft: AircraftConfig,
-                settings: Settings, result: Any) -> Any:
-    """The history of ``result`` computed during estimation (``done``), else computed now."""
-    hist, err = done.get((result.model, result.method)) or _history_job(flight, aircraft, settings, result)
-    if err is not None:
-        raise err
-    return hist
-
-
-def estimate_histories(flight: Any, aircraft: AircraftConfig, results: Sequence[Any],
-                       settings: Settings) -> tuple[list[Any], list[str]]:
-    """:func:`estimate_history` of every ``fd`` result, put in its ``extra["history"]`` (for notebooks;
-    the report computes them while drawing their figures).
-
-    A history that cannot be computed is a note, never an error (the batch estimates
-    stand on their own).
-
-    Returns
-    -------
-    (list of EstimationResult, list of str)
-        The results (copies with histories) and the notes.
-    """
-    out, notes = [], []
-    for r in results:
-        if not r.has_history:
-            out.append(r)
-            continue
-        try:
-            hist = estimate_history(flight, aircraft, r, settings)
-            out.append(dataclasses.replace(r, extra={**dict(r.extra), "history": hist,
-                                                     "history_segment": history_span(r)}))
-        except Exception as e:  # a missing piece of the estimation package or a too-short maneuver
-            notes.append(f"{r.model} (fd): estimate history not computed ({type(e).__name__}: {_one_line(e)})")
-            out.append(r)
-    return out, notes
-
-
-def _prefixed(stage: str, message: Any) -> str:
-    """``"<stage>: <message>"``, without doubling a prefix the message already has."""
-    m = " ".join(str(message).split())
-    return m if m.startswith(f"{stage}:") else f"{stage}: {m}"
-
-
-def _one_line(e: Any) -> str:
-    return " ".join(str(e).split())
+    def note(self, stage: str, message: str) -> None:
+        """A warning of ``stage`` that did not come through :mod:`warnings`."""
+        self.warnings.append(_prefixed(stage, message))
 
 
 @dataclass(frozen=True)
@@ -722,7 +206,282 @@ class _Logged:
     n_channels: int
 
 
-def _summary(raw: _Logged, flight: Any, ac: AircraftConfig, segments: Sequence[Any], usable: Sequence[Any],
+def process_flight(
+    path: str | Path,
+    aircraft: AircraftConfig | str | Path,
+    settings: Settings | None = None,
+    out_dir: str | Path | None = None,
+    *,
+    overwrite: bool = False,
+    command_line: str = "",
+    stop_after: str = "report",
+    dest: str | Path | None = None,
+) -> FlightOutcome:
+    """Analyse one flight: every stage up to ``stop_after``, then (with ``out_dir`` or ``dest``) its outputs.
+
+    Parameters
+    ----------
+    path : str or Path
+        Log file (any format :func:`fdtool.read` knows), folder or glob of one flight.
+    aircraft : AircraftConfig or path
+        Aircraft config (geometry, mass, channel map).
+    settings : Settings, optional
+        Analysis settings (defaults when None).  Manual maneuvers are
+        ``settings.maneuvers.segments``; methods ``settings.estimation.methods``.
+    out_dir : str or Path, optional
+        Results root; the flight's outputs go to ``out_dir/<flight_id>/``.  Nothing is
+        written when neither this nor ``dest`` is given (the Python API's default).
+    overwrite : bool
+        Replace an existing results folder; otherwise the flight fails with a message
+        saying so before any analysis.
+    command_line : str
+        Recorded in ``outcome.json``.
+    stop_after : {"maneuvers", "compat", "estimate", "report"}
+        The last stage (:data:`STAGES`); the outputs are those of the stages run
+        (:data:`fdtool.report.STAGE_FILES`).  ``"compat"`` runs the compatibility
+        check even when ``compat.enabled`` is false.
+    dest : str or Path, optional
+        The exact results folder (the stage commands' ``--out``), instead of
+        ``out_dir/<flight_id>/``.
+
+    Returns
+    -------
+    FlightOutcome
+        ``status`` ``"ok"`` or ``"failed"`` (with ``error``, ``error_type`` and
+        ``stage``); a failure never raises, so a batch goes on with other flights.
+    """
+    if stop_after not in STAGES:
+        raise ValueError(f"stop_after must be one of {STAGES}, got {stop_after!r}")
+    # One BLAS thread: the flight's matrices are small (multithreading them gained nothing,
+    # measured), and the other core is busy with this flight's forked workers or, in a
+    # batch, another flight; OpenBLAS threads competing with those for the cores made the
+    # least-squares fits three times slower.
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _process_flight(Path(path), aircraft, settings or Settings(), out_dir, dest, overwrite,
+                               command_line, stop_after)
+
+
+def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings: Settings,
+                    out_dir: str | Path | None, dest: str | Path | None, overwrite: bool, command_line: str,
+                    stop_after: str) -> FlightOutcome:
+    """:func:`process_flight` (its BLAS thread limit set): the stages, one after the other."""
+    from .report import write_flight_outputs, write_outcome
+    from .report.schedule import FlightJobs
+    from .report.truth import load_truth
+
+    rec = _Record(flight_id_of(path))
+    t_all = time.perf_counter()
+    upto = STAGES.index(stop_after)
+    prov: dict[str, Any] = {"settings_hash": settings.hash()}
+    jobs: FlightJobs | None = None
+    lock: FolderLock | None = None
+    segments: list[Segment] = []
+    try:
+        settings.validate()
+        with rec.step("aircraft"):
+            ac = load_aircraft(aircraft)
+        prov.update(aircraft=ac.name, aircraft_sha256=aircraft_hash(ac))
+        # what the input is (file, folder of topic files, glob) is settled before it is hashed or
+        # read: a named pipe or a device would hang both
+        with rec.step("input"):
+            prov["input_sha256"] = input_sha256(path)
+        with rec.step("read"):
+            raw = read(path)
+        # the id may come from inside the file: it becomes a folder name only once made safe
+        rec.flight_id = safe_flight_id(raw.flight_id or rec.flight_id)
+        folder = None
+        if dest is not None or out_dir is not None:
+            rec.stage = "output"
+            folder = Path(dest) if dest is not None else flight_folder(out_dir, rec.flight_id)
+            check_writable(folder.parent if dest is not None else out_dir)  # a read-only or full disk: now
+            # taken before the analysis, so that a second run of the same flight into the same
+            # folder fails now (not after its analysis) and can never replace this one's results
+            lock = FolderLock(folder).acquire()
+            if os.path.lexists(folder) and not overwrite:
+                raise OutputExistsError(f"{folder} exists; use --overwrite to replace it")
+
+        # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
+        # without them (on the ranges given, or the whole flight)
+        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=STAGE_CHANNELS[stop_after],
+                                      need_controls=stop_after != "compat")
+        # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
+        # report's forked workers would carry it)
+        logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
+        del raw
+
+        # maneuvers first, then data compatibility on them: the kinematic fit needs the excitation
+        # the maneuvers give (instrument errors are not identifiable from trim), its cost grows with
+        # the data fitted, and each maneuver gets its own initial state (no drift over trim periods)
+        with rec.step("maneuvers"):
+            segments, usable = find_maneuvers(flight, ac, settings, rec)
+        compat = None
+        if upto >= STAGES.index("compat"):
+            if not usable:
+                raise EstimationError(
+                    f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
+                    f"give maneuvers with --segment START:END or check [maneuvers] settings")
+            if settings.compat.enabled or stop_after == "compat":
+                with rec.step("compat"):
+                    compat, flight = check_compatibility(flight, ac, usable, settings, rec)
+
+        results: list[Any] = []
+        if upto >= STAGES.index("estimate"):
+            if folder is not None and settings.report.figures:
+                # the flight's figures and each fd result's estimate history are computed on the
+                # other core while this one estimates (fdtool.report.schedule)
+                jobs = FlightJobs(flight, segments, compat, ac, settings)
+            with rec.step("estimation"):
+                results = estimate(flight, ac, usable, settings.estimation,
+                                   on_result=jobs.fitted if jobs is not None else None)
+            if not results:
+                raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
+            for r in results:
+                rec.warnings.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
+
+        def outcome(**kw: Any) -> FlightOutcome:
+            return FlightOutcome(
+                flight_id=rec.flight_id, input_path=str(path), status="ok", warnings=unique_warnings(rec.warnings),
+                timings=dict(rec.timings), command_line=command_line, results=tuple(results),
+                segments=tuple(segments), compat=compat, flight=flight, last_stage=stop_after,
+                summary=_summary(logged, flight, segments, usable, results, rate), **prov, **kw)
+
+        if folder is None:
+            rec.timings["total"] = time.perf_counter() - t_all
+            return outcome()
+        rec.stage = "report"
+        log.info("%s: writing %s", rec.flight_id, "report" if stop_after == "report" else "outputs")
+        with atomic_directory(folder, overwrite=overwrite, lock=lock) as tmp:
+            written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=load_truth(path),
+                                           jobs=jobs)
+            jobs = None
+            rec.warnings.extend(written.warnings)
+            rec.timings["report"] = written.seconds
+            rec.timings["total"] = time.perf_counter() - t_all
+            final = outcome(out_dir=str(folder))
+            write_outcome(final, tmp)
+        return final
+    except (FdtoolError, OSError) as e:
+        if isinstance(e, OSError) and not isinstance(e, FdtoolError):
+            # the disk, not the analysis: writing the results (full, read-only) or reading the log
+            e = (OutputError if rec.stage in ("output", "report") else ReaderError)(os_error(e, str(path)))
+        error, error_type = one_line(e), type(e).__name__
+    except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
+        tb = traceback.extract_tb(e.__traceback__)
+        where = f" at {Path(tb[-1].filename).name}:{tb[-1].lineno}" if tb else ""
+        error = one_line(f"internal error in stage {rec.stage!r}{where}: {type(e).__name__}: {e}")
+        error_type = type(e).__name__
+    finally:
+        if jobs is not None:
+            jobs.cancel()
+        if lock is not None:
+            lock.release()
+    rec.timings["total"] = time.perf_counter() - t_all
+    log.debug("%s: failed in %s: %s", rec.flight_id, rec.stage, error)
+    return FlightOutcome(flight_id=rec.flight_id, input_path=str(path), status="failed", error=error,
+                         error_type=error_type, stage=rec.stage, warnings=unique_warnings(rec.warnings),
+                         timings=dict(rec.timings), command_line=command_line, segments=tuple(segments),
+                         last_stage=stop_after, **prov)
+
+
+def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings, where: str | Path,
+                   rec: _Record | None = None, required: Sequence[str] = REQUIRED_CHANNELS,
+                   need_controls: bool = True) -> tuple[FlightData, float]:
+    """The flight as every later stage sees it: mapped to canonical SI channels (``required`` ones
+    must be there), its controls checked (:func:`check_controls`, unless ``need_controls`` is
+    false), resampled at :func:`analysis_rate` onto one uniform time base.
+
+    Returns
+    -------
+    (FlightData, float)
+        The uniform canonical flight and its rate, Hz.
+
+    Raises
+    ------
+    MappingError
+        A required channel or every control is missing.
+    ReaderError
+        The flight would be more than :data:`MAX_ANALYSIS_SAMPLES` samples (a broken time column).
+    """
+    rec = rec or _Record(raw.flight_id)
+    with rec.step("mapping"):
+        mapped = apply_mapping(raw, aircraft, required=tuple(required))
+        if need_controls:
+            check_controls(mapped, where)
+        rate = analysis_rate(mapped, settings)
+        n_samples = float(mapped.duration) * rate
+        if not n_samples <= MAX_ANALYSIS_SAMPLES:
+            raise ReaderError(f"{where}: {mapped.duration:.6g} s at {rate:g} Hz is {n_samples:.3g} samples, more "
+                              f"than the {MAX_ANALYSIS_SAMPLES:.0e} an analysis takes; check the log's time column "
+                              f"(a bad time stamp?) or lower resample.rate_hz")
+    with rec.step("resample"):
+        flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
+    return flight, rate
+
+
+def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Settings,
+                   rec: _Record | None = None) -> tuple[list[Segment], list[Segment]]:
+    """The flight's maneuvers and those usable for estimation.
+
+    The manual ranges of ``settings.maneuvers.segments`` (all used, rated as detected
+    ones are) or, without them, :func:`~fdtool.maneuvers.detect_maneuvers` (those rated
+    poor are shown but not used).  A flight without any control channel (allowed for a
+    compatibility check alone, :func:`prepare_flight`) is one range, the whole flight.
+
+    Returns
+    -------
+    (list of Segment, list of Segment)
+        All segments, and the usable ones.
+    """
+    ranges = list(settings.maneuvers.segments)
+    if not ranges and not any(c in flight for c in CONTROLS):
+        ranges = [(flight.t_start, flight.t_end)]
+        (rec or _Record(flight.flight_id)).note("maneuvers", "no control channel: the whole flight is one range")
+    if ranges:
+        segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers))
+        return segments, segments
+    segments = list(detect_maneuvers(flight, aircraft, settings.maneuvers))
+    return segments, [s for s in segments if s.rating != "poor"]
+
+
+def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Sequence[Segment], settings: Settings,
+                        rec: _Record | None = None) -> tuple[Any, FlightData]:
+    """Data compatibility on the best usable maneuvers, and the flight the later stages use.
+
+    The kinematic reconstruction (:func:`fdtool.kinematics.reconstruct`) is fitted on at
+    most ``compat.max_segments`` maneuvers (:func:`compat_segments`, overlaps merged).  Its
+    corrections are applied (``compat.apply``) unless a scale factor is implausible
+    (:func:`implausible_corrections`), which is a warning.
+
+    Returns
+    -------
+    (CompatibilityResult, FlightData)
+        The result and the corrected (or, corrections not applied, the same) flight.
+    """
+    rec = rec or _Record(flight.flight_id)
+    fit_on = compat_segments(usable, settings.compat.max_segments)
+    if len(fit_on) < len(usable):
+        rec.note("compat", f"fitted on the {len(fit_on)} best of {len(usable)} usable maneuvers (compat.max_segments)")
+    compat = reconstruct(flight, aircraft, settings.compat, segments=merge_ranges(fit_on))
+    rec.warnings.extend(_prefixed("compat", w) for w in compat.warnings)
+    implausible = implausible_corrections(compat)
+    if implausible:
+        rec.note("compat", f"corrections not applied: {', '.join(implausible)} outside "
+                           f"[{SCALE_PLAUSIBLE[0]:g}, {SCALE_PLAUSIBLE[1]:g}]; the kinematic model does not explain "
+                           f"the air data (turbulence, wind, or a wrong sensor position?) - check compat.json")
+    elif settings.compat.apply and compat.corrected is not None:
+        flight = compat.corrected
+    return compat, flight
+
+
+def _prefixed(stage: str, message: Any) -> str:
+    """``"<stage>: <message>"``, without doubling a prefix the message already has."""
+    m = " ".join(str(message).split())
+    return m if m.startswith(f"{stage}:") else f"{stage}: {m}"
+
+
+def _summary(raw: _Logged, flight: FlightData, segments: Sequence[Segment], usable: Sequence[Segment],
              results: Sequence[Any], rate: float) -> dict[str, Any]:
     """Short facts about the flight for the report and the campaign summary."""
     import numpy as np
@@ -800,22 +559,21 @@ def identify(
     out = process_flight(path, aircraft, settings, out_dir, overwrite=overwrite,
                          command_line=f"fdtool.identify({str(path)!r})")
     if not out.ok:
-        import fdtool.errors as errs
-
-        cls = getattr(errs, out.error_type, None)
-        if not (isinstance(cls, type) and issubclass(cls, FdtoolError)):
-            cls = PipelineError
-        raise cls(out.error)
+        raise error_of(out)
     return out
 
 
-#: names that live in :mod:`fdtool.batch` (many flights), importable from here as before
-_BATCH_NAMES = ("BatchResult", "exit_code", "run_batch", "STAGE_MODULES")
+def error_of(outcome: FlightOutcome) -> FdtoolError:
+    """The error of a failed outcome, as its original :class:`FdtoolError` class (else :class:`PipelineError`)."""
+    import fdtool.errors as errs
+
+    cls = getattr(errs, outcome.error_type, None)
+    if not (isinstance(cls, type) and issubclass(cls, FdtoolError)):
+        cls = PipelineError
+    return cls(outcome.error)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _BATCH_NAMES:  # imported on use: fdtool.batch imports this module
-        from . import batch
-
-        return getattr(batch, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["FlightOutcome", "INPUT_ERRORS", "MAX_ANALYSIS_SAMPLES", "PipelineError", "SCALE_PLAUSIBLE", "STAGES",
+           "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
+           "error_of", "estimate_history", "find_maneuvers", "flight_id_of", "identify", "implausible_corrections",
+           "merge_ranges", "prepare_flight", "process_flight"]

@@ -584,7 +584,6 @@ def regress(
     out_dir: str | Path | None = None,
     jobs: int = 1,
     command_line: str = "",
-    progress: Any = None,
 ) -> RegressionReport:
     """Compare results (or logs, identified first) with a baseline.
 
@@ -602,7 +601,7 @@ def regress(
     out_dir : path, optional
         Where identified logs' results go (kept); a temporary folder otherwise.
     jobs : int
-        Worker processes for identifying logs.
+        Worker processes for identifying logs (progress on the ``fdtool.batch`` logger).
 
     Raises
     ------
@@ -622,7 +621,8 @@ def regress(
 
         for p in logs:  # before any of them is identified: a link loop, a pipe, a missing file
             classify_input(p)
-        from .pipeline import run_batch
+        from .batch import run_batch
+        from .pipeline import error_of
 
         tmp = None
         if out_dir is None:
@@ -632,11 +632,11 @@ def regress(
             root = Path(out_dir)
         try:
             batch = run_batch(logs, aircraft, settings, root, jobs=jobs, resume=out_dir is not None,
-                              campaign=False, command_line=command_line, progress=progress)
+                              campaign=False, command_line=command_line)
             for o in batch.outcomes:
                 if o.status == "failed":
                     if o.is_input_error:
-                        raise type_of(o)(o.error)
+                        raise error_of(o)
                     records.append(FlightRecord(o.flight_id, o.to_dict(), pd.DataFrame(), ""))
                 else:
                     records.append(_read_flight(Path(o.out_dir)))
@@ -644,15 +644,6 @@ def regress(
             if tmp is not None:
                 tmp.cleanup()
     return compare(baseline, records, tolerances, where=str(baseline_path))
-
-
-def type_of(outcome: Any) -> type:
-    """The FdtoolError class named by a failed outcome's ``error_type``."""
-    import fdtool.errors as errs
-    import fdtool.pipeline as pl
-
-    cls = getattr(errs, outcome.error_type, None) or getattr(pl, outcome.error_type, None)
-    return cls if isinstance(cls, type) and issubclass(cls, FdtoolError) else FdtoolError
 
 
 def write_junit(report: RegressionReport, path: str | Path, overwrite: bool = False) -> Path:

@@ -1,48 +1,34 @@
-"""``fdtool compat``: data compatibility (kinematic reconstruction, instrument errors) of one log."""
+"""``fdtool compat``: data compatibility (kinematic reconstruction, instrument errors) of one log.
+
+The pipeline of ``fdtool identify`` up to its compatibility stage: the same maneuvers
+(detected, or ``--segment``), the same analysis rate, the same files.
+"""
 
 from __future__ import annotations
 
 import click
 
-from ..errors import FdtoolError
-from .options import InputError, check_log
+from .options import (aircraft_option, build_settings, no_figures_option, out_option, overwrite_option, rate_option,
+                      run_stage, segment_option, set_option, settings_option)
 
 
 @click.command("compat")
 @click.argument("log", type=click.Path(path_type=str))
-@click.option("--aircraft", required=True, type=click.Path(path_type=str),
-              help="Aircraft config (TOML): channel map and sensor positions.")
-@click.option("--out", "out_dir", required=True, type=click.Path(path_type=str),
-              help="Output folder for compat.json, compat.csv and the plots (must not exist).")
-@click.option("--segment", "segments", multiple=True, metavar="START:END",
-              help="Time range in s from the flight start, fitted with its own initial states (repeatable).")
-@click.option("--rate", "rate_hz", type=float, default=None, help="Analysis sample rate, Hz.")
-@click.option("--settings", "settings_file", type=click.Path(path_type=str), default=None,
-              help="Settings TOML ([compat], [resample] sections).")
-@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
-              help="Override a setting, e.g. compat.wind=true (repeatable).")
-@click.option("--no-figures", is_flag=True, help="Do not write the PNG plots.")
-@click.option("--overwrite", is_flag=True, help="Replace an existing output folder.")
+@aircraft_option(help="Aircraft config (TOML): channel map and sensor positions.")
+@out_option("Results folder (must not exist): maneuvers.csv/.json, compat.json, compat.csv, figures/, outcome.json.")
+@segment_option
+@rate_option
+@settings_option
+@set_option
+@no_figures_option
+@overwrite_option
 @click.pass_context
-def compat_cmd(ctx: click.Context, log: str, aircraft: str, out_dir: str, segments: tuple[str, ...],
+def compat_cmd(ctx: click.Context, log: str, aircraft: str, out: str, segment: tuple[tuple[float, float], ...],
                rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...], no_figures: bool,
                overwrite: bool) -> None:
-    """Estimate instrument errors of LOG by kinematic reconstruction and write them to OUT."""
-    from ..kinematics.run import compat_file
-    from ..settings import Settings
-    from .identify import parse_segments, parse_sets
-
-    segs = parse_segments(segments)
-    if rate_hz is not None and not rate_hz > 0:
-        raise click.BadParameter(f"{rate_hz!r} must be a positive rate in Hz", param_hint="--rate")
-    try:
-        settings = Settings.from_toml(settings_file, overrides=parse_sets(sets))
-        check_log(log)
-        res = compat_file(log, aircraft, out_dir, settings=settings, segments=segs, rate_hz=rate_hz,
-                          overwrite=overwrite, figures=not no_figures)
-    except FdtoolError as e:
-        if (ctx.obj or {}).get("debug"):
-            raise
-        raise InputError(str(e)) from None
-    click.echo(res.summary())
-    click.echo(f"wrote {out_dir}/compat.json, compat.csv" + ("" if no_figures else " and plots"))
+    """Estimate instrument errors of LOG by kinematic reconstruction on its maneuvers and write them to OUT."""
+    settings = build_settings(settings_file, segments=segment, sets=sets, resample__rate_hz=rate_hz,
+                              report__figures=False if no_figures else None)
+    o = run_stage(ctx, log, aircraft, out, settings, overwrite, "compat")
+    click.echo(o.compat.summary())
+    click.echo(f"wrote {out}/compat.json, compat.csv" + ("" if no_figures else " and figures"))

@@ -1,49 +1,36 @@
-"""``fdtool estimate``: stability and control derivatives of one log, with both standard errors."""
+"""``fdtool estimate``: stability and control derivatives of one log, with both standard errors.
+
+The pipeline of ``fdtool identify`` without its report page: the same maneuvers, the same
+data-compatibility corrections, the same numbers and the same table files.
+"""
 
 from __future__ import annotations
 
 import click
 
-from ..errors import FdtoolError
-from .options import InputError, check_log, segment_option
+from .options import (aircraft_option, build_settings, method_option, no_figures_option, out_option,
+                      overwrite_option, rate_option, run_stage, segment_option, set_option, settings_option)
 
 
 @click.command("estimate")
 @click.argument("log", type=click.Path(path_type=str))
-@click.option("--aircraft", required=True, type=click.Path(path_type=str),
-              help="Aircraft config (TOML): geometry, mass, inertia, channel map, optional [models].")
-@click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
-              help="Equation error (time domain), frequency domain, or both (default: settings, ee+fd).")
+@aircraft_option(help="Aircraft config (TOML): geometry, mass, inertia, channel map, optional [models].")
+@method_option
 @segment_option
-@click.option("--settings", "settings_file", type=click.Path(path_type=str), default=None,
-              help="Settings TOML ([estimation], [resample], [maneuvers]).")
-@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
-              help="Override a setting, e.g. estimation.stepwise=true (repeatable).")
-@click.option("--rate", "rate_hz", type=float, default=None, help="Analysis sample rate, Hz.")
-@click.option("--out", "out_dir", required=True, type=click.Path(path_type=str),
-              help="Output folder for derivatives.csv/.json and plots (must not exist).")
-@click.option("--no-figures", is_flag=True, help="Do not write the PNG plots.")
-@click.option("--overwrite", is_flag=True, help="Replace an existing output folder.")
+@settings_option
+@set_option
+@rate_option
+@out_option("Results folder (must not exist): derivatives.csv/.json/.md, maneuvers.*, compat.*, figures/.")
+@no_figures_option
+@overwrite_option
 @click.pass_context
 def estimate_cmd(ctx: click.Context, log: str, aircraft: str, method: str | None,
                  segment: tuple[tuple[float, float], ...], settings_file: str | None, sets: tuple[str, ...],
-                 rate_hz: float | None, out_dir: str, no_figures: bool, overwrite: bool) -> None:
+                 rate_hz: float | None, out: str, no_figures: bool, overwrite: bool) -> None:
     """Estimate the derivatives of LOG on its maneuvers (detected, or --segment) and write them to OUT."""
-    from ..estimation.api import estimate_file
-    from ..settings import Settings
-    from .identify import parse_sets
-
-    if rate_hz is not None and not rate_hz > 0:
-        raise click.BadParameter(f"{rate_hz!r} must be a positive rate in Hz", param_hint="--rate")
-    methods = None if method is None else (("ee", "fd") if method == "both" else (method,))
-    try:
-        settings = Settings.from_toml(settings_file, overrides=parse_sets(sets))
-        check_log(log)
-        run = estimate_file(log, aircraft, out_dir, settings=settings, segments=segment, methods=methods,
-                            rate_hz=rate_hz, overwrite=overwrite, figures=not no_figures)
-    except FdtoolError as e:
-        if (ctx.obj or {}).get("debug"):
-            raise
-        raise InputError(str(e)) from None
-    click.echo(run.summary())
-    click.echo(f"wrote {out_dir}/derivatives.csv, derivatives.json" + ("" if no_figures else " and plots"))
+    settings = build_settings(settings_file, method, segment, sets, resample__rate_hz=rate_hz,
+                              report__figures=False if no_figures else None)
+    o = run_stage(ctx, log, aircraft, out, settings, overwrite, "estimate")
+    segs = ", ".join(f"{s.t_start:.2f}-{s.t_end:.2f} s" for s in o.segments)
+    click.echo("\n\n".join([f"{len(o.segments)} segment(s): {segs}"] + [r.summary() for r in o.results]))
+    click.echo(f"wrote {out}/derivatives.csv, derivatives.json" + ("" if no_figures else " and figures"))

@@ -8,56 +8,15 @@ prints nothing but one JSON document on stdout.
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import click
 
 from ..errors import ConfigError
-
-
-def parse_segments(values: Sequence[str]) -> tuple[tuple[float, float], ...]:
-    """``START:END`` strings (s from the flight start) to pairs (:func:`fdtool.cli.options.parse_segment`);
-    a bad value is a ``--segment`` usage error."""
-    from ..errors import ConfigError
-    from .options import parse_segments as _parse
-
-    try:
-        return _parse(values)
-    except ConfigError as e:
-        raise click.BadParameter(str(e), param_hint="--segment") from None
-
-
-def parse_sets(values: Sequence[str]) -> dict[str, Any]:
-    """``section.key=value`` overrides; the value is read as TOML (``3``, ``true``, ``["ee"]``) or a string."""
-    from .._toml import loads_toml
-
-    out: dict[str, Any] = {}
-    for v in values:
-        k, sep, val = v.partition("=")
-        if not sep or "." not in k:
-            raise click.BadParameter(f"{v!r} is not section.key=value", param_hint="--set")
-        try:
-            out[k.strip()] = loads_toml(f"x = {val}")["x"]
-        except Exception:
-            out[k.strip()] = val
-    return out
-
-
-def build_settings(settings_file: str | None, method: str | None = None, segments: Sequence[str] = (),
-                   sets: Sequence[str] = ()) -> Any:
-    """Settings from a TOML file with the command-line overrides applied last."""
-    from ..settings import Settings
-
-    ov: dict[str, Any] = parse_sets(sets)
-    if method:
-        ov["estimation.methods"] = ["ee", "fd"] if method == "both" else [method]
-    segs = parse_segments(segments)
-    if segs:
-        ov["maneuvers.segments"] = [list(s) for s in segs]
-    return Settings.from_toml(settings_file, ov)
+from .options import (aircraft_option, build_settings, command_line, json_option, method_option, out_option,
+                      overwrite_option, quiet_option, segment_option, set_option, settings_option)
 
 
 def echo_err(msg: str, quiet: bool = False) -> None:
@@ -82,39 +41,32 @@ def flight_summary(o: Any) -> str:
 
 @click.command("identify")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=Path))
-@click.option("--aircraft", "aircraft", required=True, type=click.Path(path_type=Path),
-              help="Aircraft config (TOML), e.g. configs/f4.toml.")
-@click.option("--out", "out", required=True, type=click.Path(file_okay=False, path_type=Path),
-              help="Results folder; each flight goes to OUT/<flight_id>/.")
-@click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
-              help="Analysis settings (TOML, one table per stage).")
-@click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
-              help="Estimation method(s): equation error, frequency domain or both (default: the settings').")
-@click.option("--segment", "segments", multiple=True, metavar="START:END",
-              help="Manual maneuver, s from the flight start (repeatable); replaces detection.")
-@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override one setting (repeatable).")
+@aircraft_option()
+@out_option("Results folder; each flight goes to OUT/<flight_id>/.")
+@settings_option
+@method_option
+@segment_option
+@set_option
 @click.option("--jobs", type=int, default=1, show_default=True, help="Flights in parallel (0 = one per CPU).")
-@click.option("--overwrite", is_flag=True, help="Replace existing results of a flight.")
-@click.option("--json", "as_json", is_flag=True, help="Print only a JSON document on stdout.")
-@click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
-def identify_cmd(logs: tuple[Path, ...], aircraft: Path, out: Path, settings_file: str | None, method: str | None,
-                 segments: tuple[str, ...], sets: tuple[str, ...], jobs: int, overwrite: bool, as_json: bool,
-                 quiet: bool) -> None:
+@overwrite_option
+@json_option
+@quiet_option
+def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
+                 segment: tuple[tuple[float, float], ...], sets: tuple[str, ...], jobs: int, overwrite: bool,
+                 as_json: bool, quiet: bool) -> None:
     """Identify the derivatives of one or more flights and write tables, figures and report.html."""
     from ..aircraft import load_aircraft
-    from ..pipeline import run_batch
+    from ..batch import run_batch
     from ..report.tables import dumps_json
+    from .progress import install
 
-    settings = build_settings(settings_file, method, segments, sets)
+    settings = build_settings(settings_file, method, segment, sets)
     ac = load_aircraft(aircraft)
     if jobs < 0:
         raise ConfigError(f"--jobs {jobs}: must be 0 (one per CPU) or positive")
-    cmd = shlex.join(["fdtool", *sys.argv[1:]]) if sys.argv and "fdtool" in Path(sys.argv[0]).name else \
-        shlex.join(["fdtool", "identify", *map(str, logs)])
-    quiet_progress = quiet or as_json
+    install(quiet=quiet or as_json)
     batch = run_batch(list(logs), ac, settings, out, jobs=jobs, resume=False, overwrite=overwrite, campaign=False,
-                      command_line=cmd, progress=None if quiet_progress else (lambda m: echo_err(m)),
-                      stage_progress=None if quiet_progress else (lambda m: echo_err(f"  {m}")))
+                      command_line=command_line("identify", logs))
     if as_json:
         click.echo(dumps_json({"exit_code": batch.exit_code, "flights": [o.to_dict() for o in batch.outcomes]}),
                    nl=False)

@@ -119,6 +119,9 @@ def main(argv: list[str] | None = None) -> None:
     debug = "--debug" in args
     warnings.showwarning = _showwarning  # one line per warning, no source echo
     _configure_matplotlib()
+    from .progress import install
+
+    install(quiet=True)  # warnings only; the commands that show progress lower it (unless -q)
     try:
         cli.main(args=args, prog_name="fdtool", standalone_mode=False)
     except click.exceptions.Exit as e:

@@ -1,21 +1,25 @@
-"""``fdtool maneuvers LOG --aircraft CFG --out DIR``: find and rate the maneuvers of a flight.
+"""``fdtool maneuvers``: the maneuvers of one log, rated, with their evidence.
 
-Writes ``maneuvers.csv``, ``maneuvers.json`` and ``timeline.png`` into DIR and
-prints a table.  ``--segment START:END`` (repeatable) rates those ranges
-instead of detecting.  Existing outputs are kept unless ``--overwrite``.
+The pipeline of ``fdtool identify`` up to maneuver detection: the same analysis rate and
+the same ``maneuvers.csv`` / ``maneuvers.json`` / ``figures/timeline.png``.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import click
 
-from .options import check_log, segment_option
+from ..vocabulary import Segment
+from .options import (aircraft_option, build_settings, out_option, overwrite_option, rate_option, run_stage,
+                      segment_option, set_option, settings_option)
 
 
-def _table(segments) -> str:
-    head = f"{'t_start':>8} {'t_end':>8}  {'axis':<12} {'kind':<9} {'rating':<6} {'controls':<8} {'snr':>7} {'max|r|':>6} {'f_Hz':>5} {'cond':>7}"
+def segments_table(segments: Sequence[Segment]) -> str:
+    """A fixed-width table of segments for the console (times s, frequency Hz)."""
+    head = (f"{'t_start':>8} {'t_end':>8}  {'axis':<12} {'kind':<9} {'rating':<6} {'controls':<8} {'snr':>7} "
+            f"{'max|r|':>6} {'f_Hz':>5} {'cond':>7}")
     lines = [head]
     for s in segments:
         cond = f"{s.condition_number:7.1f}" if math.isfinite(s.condition_number) else "    inf"
@@ -25,27 +29,22 @@ def _table(segments) -> str:
 
 
 @click.command("maneuvers")
-@click.argument("log", type=click.Path())
-@click.option("--aircraft", "-a", "aircraft", required=True, type=click.Path(dir_okay=False),
-              help="Aircraft config (TOML): channel map, geometry, mass.")
-@click.option("--out", "-o", "out", required=True, type=click.Path(file_okay=False),
-              help="Output directory for maneuvers.csv, maneuvers.json, timeline.png.")
+@click.argument("log", type=click.Path(path_type=str))
+@aircraft_option(help="Aircraft config (TOML): channel map, geometry, mass.")
+@out_option("Results folder (must not exist): maneuvers.csv, maneuvers.json, figures/timeline.png, outcome.json.")
 @segment_option
-@click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
-              help="Analysis settings (TOML, [maneuvers] table).")
-@click.option("--overwrite", is_flag=True, help="Replace existing output files.")
-def maneuvers_cmd(log: str, aircraft: str, out: str, segment: tuple, settings_file: str | None,
-                  overwrite: bool) -> None:
+@rate_option
+@settings_option
+@set_option
+@overwrite_option
+@click.pass_context
+def maneuvers_cmd(ctx: click.Context, log: str, aircraft: str, out: str, segment: tuple[tuple[float, float], ...],
+                  rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...], overwrite: bool) -> None:
     """Find the maneuvers of a flight log and rate them (good / usable / poor)."""
-    from ..maneuvers.run import run_maneuvers
-    from ..settings import Settings
-
-    settings = Settings.from_toml(settings_file)
-    check_log(log)
-    run = run_maneuvers(log, aircraft, settings, out_dir=out, overwrite=overwrite, segments=segment)
-    click.echo(f"{run.flight.flight_id}: {len(run.segments)} maneuver(s) in {run.flight.duration:.1f} s "
-               f"at {1.0 / run.flight.dt:.4g} Hz")
-    if run.segments:
-        click.echo(_table(run.segments))
-    for name, p in run.files.items():
-        click.echo(f"wrote {p}")
+    settings = build_settings(settings_file, segments=segment, sets=sets, resample__rate_hz=rate_hz)
+    o = run_stage(ctx, log, aircraft, out, settings, overwrite, "maneuvers")
+    s = o.summary
+    click.echo(f"{o.flight_id}: {len(o.segments)} maneuver(s) in {s['duration_s']:.1f} s at {s['rate_hz']:.4g} Hz")
+    if o.segments:
+        click.echo(segments_table(o.segments))
+    click.echo(f"wrote {out}/maneuvers.csv, maneuvers.json" + (" and figures" if settings.report.figures else ""))

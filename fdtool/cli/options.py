@@ -1,15 +1,16 @@
-"""Reusable command-line pieces: ``--segment START:END`` (repeatable) and :class:`InputError`.
+"""The command line's shared pieces, declared once: the options every command spells the same way
+(``--aircraft``, ``--out``, ``--settings``, ``--set``, ``--segment``, ``--method``, ``--overwrite``,
+``--json``, ``-q``), how they become :class:`~fdtool.settings.Settings` (:func:`build_settings`),
+the stage commands' one library call (:func:`run_stage`) and :class:`InputError`::
 
-Every command that uses maneuvers (``maneuvers``, ``estimate``, ``compat``,
-``identify``) takes manual segments the same way::
-
-    from .options import segment_option
+    from .options import aircraft_option, segment_option
 
     @click.command()
+    @aircraft_option()
     @segment_option
-    def cmd(segment: tuple[tuple[float, float], ...]) -> None: ...
+    def cmd(aircraft: str, segment: tuple[tuple[float, float], ...]) -> None: ...
 
-The option's value is a tuple of ``(start, end)`` pairs in seconds from the
+``--segment``'s value is a tuple of ``(start, end)`` pairs in seconds from the
 flight start; an empty tuple when not given (detection then runs).
 """
 
@@ -63,6 +64,146 @@ def segment_option(f: Callable[..., Any]) -> Callable[..., Any]:
         "--segment", "segment", multiple=True, metavar="START:END", callback=_callback,
         help="Maneuver time range, s from the flight start (repeatable); replaces detection.",
     )(f)
+
+
+Decorator = Callable[[Callable[..., Any]], Callable[..., Any]]
+
+
+def aircraft_option(required: bool = True, help: str = "Aircraft config (TOML), e.g. configs/f4.toml.") -> Decorator:  # noqa: A002
+    """``--aircraft CFG`` as ``aircraft`` (a path; the library loads and checks it)."""
+    return click.option("--aircraft", "-a", "aircraft", required=required, type=click.Path(path_type=str), help=help)
+
+
+def out_option(help: str, required: bool = True) -> Decorator:  # noqa: A002
+    """``--out DIR`` as ``out`` (a folder)."""
+    return click.option("--out", "-o", "out", required=required, type=click.Path(file_okay=False, path_type=str),
+                        help=help)
+
+
+def settings_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--settings FILE`` as ``settings_file``."""
+    return click.option("--settings", "settings_file", type=click.Path(dir_okay=False, path_type=str), default=None,
+                        help="Analysis settings (TOML, one table per stage).")(f)
+
+
+def set_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--set SECTION.KEY=VALUE`` (repeatable) as ``sets``."""
+    return click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
+                        help="Override one setting, e.g. estimation.stepwise=true (repeatable).")(f)
+
+
+def method_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--method ee|fd|both`` as ``method``."""
+    return click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
+                        help="Estimation method(s): equation error, frequency domain or both "
+                             "(default: the settings').")(f)
+
+
+def overwrite_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--overwrite`` as ``overwrite``."""
+    return click.option("--overwrite", is_flag=True, help="Replace existing results.")(f)
+
+
+def json_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--json`` as ``as_json``."""
+    return click.option("--json", "as_json", is_flag=True, help="Print only a JSON document on stdout.")(f)
+
+
+def quiet_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``-q/--quiet`` as ``quiet``."""
+    return click.option("-q", "--quiet", is_flag=True, help="No progress on stderr (warnings and errors only).")(f)
+
+
+def rate_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--rate HZ`` as ``rate_hz`` (``resample.rate_hz``)."""
+    def check(ctx: click.Context, param: click.Parameter, value: float | None) -> float | None:
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise click.BadParameter(f"{value!r} must be a positive rate in Hz", ctx=ctx, param=param)
+        return value
+
+    return click.option("--rate", "rate_hz", type=float, default=None, callback=check,
+                        help="Analysis sample rate, Hz (resample.rate_hz).")(f)
+
+
+def no_figures_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--no-figures`` as ``no_figures`` (``report.figures = false``)."""
+    return click.option("--no-figures", is_flag=True, help="Do not draw the PNG figures.")(f)
+
+
+def parse_sets(values: Sequence[str]) -> dict[str, Any]:
+    """``section.key=value`` overrides; the value is read as TOML (``3``, ``true``, ``["ee"]``) or a string."""
+    from .._toml import loads_toml
+
+    out: dict[str, Any] = {}
+    for v in values:
+        k, sep, val = v.partition("=")
+        if not sep or "." not in k:
+            raise click.BadParameter(f"{v!r} is not section.key=value", param_hint="--set")
+        try:
+            out[k.strip()] = loads_toml(f"x = {val}")["x"]
+        except Exception:
+            out[k.strip()] = val
+    return out
+
+
+def build_settings(settings_file: str | None, method: str | None = None,
+                   segments: Sequence[tuple[float, float]] = (), sets: Sequence[str] = (),
+                   **overrides: Any) -> Any:
+    """Settings from a TOML file with the command line applied last: ``--set`` overrides, then the
+    options (``--method``, ``--segment`` and ``overrides`` given as ``section.key`` with ``__``
+    for the dot: ``resample__rate_hz=50``)."""
+    from ..settings import Settings
+
+    ov: dict[str, Any] = parse_sets(sets)
+    if method:
+        ov["estimation.methods"] = ["ee", "fd"] if method == "both" else [method]
+    if segments:
+        ov["maneuvers.segments"] = [list(s) for s in segments]
+    ov.update({k.replace("__", "."): v for k, v in overrides.items() if v is not None})
+    return Settings.from_toml(settings_file, ov)
+
+
+def command_line(name: str, args: Sequence[Any]) -> str:
+    """How the run was started, for ``outcome.json``: this process's arguments when it is ``fdtool``,
+    else ``fdtool NAME ARGS...``."""
+    import shlex
+    import sys
+    from pathlib import Path
+
+    if sys.argv and "fdtool" in Path(sys.argv[0]).name:
+        return shlex.join(["fdtool", *sys.argv[1:]])
+    return shlex.join(["fdtool", name, *map(str, args)])
+
+
+def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: Any, overwrite: bool,
+              stop_after: str) -> Any:
+    """The stage commands' library call: the pipeline up to ``stop_after``, written into ``--out``.
+
+    A failed flight exits like ``fdtool identify`` (status 2 for an input error, 1 for an
+    analysis that failed), with its one-line error on stderr.
+
+    Returns
+    -------
+    FlightOutcome
+        A successful one.
+    """
+    from ..outcome import INPUT_ERRORS
+    from ..pipeline import error_of, process_flight
+
+    check_log(log)
+    o = process_flight(log, aircraft, settings, overwrite=overwrite,
+                       command_line=command_line(ctx.info_name or stop_after, [log]), stop_after=stop_after,
+                       dest=out)
+    if not o.ok:
+        if (ctx.obj or {}).get("debug"):
+            raise error_of(o)
+        if o.is_input_error or o.error_type in {e.__name__ for e in INPUT_ERRORS}:
+            raise InputError(o.error)
+        click.echo(f"fdtool: error: {o.flight_id}: FAILED in {o.stage}: {o.error}", err=True)
+        ctx.exit(1)
+    for w in o.warnings:
+        click.echo(f"fdtool: warning: {o.flight_id}: {w}", err=True)
+    return o
 
 
 #: most samples per channel a command may be asked to generate (``simulate``, ``design-input``):

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
 
 import click
+
+from .options import aircraft_option, build_settings, command_line, json_option, out_option, set_option, settings_option
 
 
 @click.command("regress")
@@ -20,25 +21,22 @@ import click
               help="TOML with [default] and per-parameter [parameters] tolerances.")
 @click.option("--junit", "junit", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write JUnit XML for CI systems.")
-@click.option("--aircraft", "aircraft", type=click.Path(path_type=Path), default=None,
-              help="Aircraft config, needed when INPUTS are logs to identify first.")
-@click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
-              help="Analysis settings for logs (TOML).")
-@click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override one setting (repeatable).")
-@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Keep the results of identified logs here (a temporary folder otherwise).")
+@aircraft_option(required=False, help="Aircraft config, needed when INPUTS are logs to identify first.")
+@settings_option
+@set_option
+@out_option("Keep the results of identified logs here (a temporary folder otherwise).", required=False)
 @click.option("--jobs", type=int, default=1, show_default=True, help="Logs identified in parallel.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing --junit file.")
-@click.option("--json", "as_json", is_flag=True, help="Print only a JSON document on stdout.")
-@click.option("-q", "--quiet", is_flag=True, help="Print only the parameters that moved.")
+@json_option
+@click.option("-q", "--quiet", is_flag=True, help="Print only the parameters that moved (no progress).")
 def regress_cmd(inputs: tuple[Path, ...], baseline: Path, tol_sigma: float | None, tol_rel: float | None,
-                tol_file: Path | None, junit: Path | None, aircraft: Path | None, settings_file: str | None,
-                sets: tuple[str, ...], out: Path | None, jobs: int, overwrite: bool, as_json: bool,
+                tol_file: Path | None, junit: Path | None, aircraft: str | None, settings_file: str | None,
+                sets: tuple[str, ...], out: str | None, jobs: int, overwrite: bool, as_json: bool,
                 quiet: bool) -> None:
     """Compare results folders (or logs, identified first) with BASELINE parameter by parameter."""
     from ..regression import Tolerances, regress, write_junit
     from ..report.tables import dumps_json
-    from .identify import build_settings
+    from .progress import install
 
     tol = Tolerances.from_toml(tol_file, sigma=tol_sigma, rel=tol_rel)
     if junit is not None and junit.exists() and not overwrite:
@@ -46,9 +44,9 @@ def regress_cmd(inputs: tuple[Path, ...], baseline: Path, tol_sigma: float | Non
 
         raise FdtoolError(f"{junit} exists; use --overwrite to replace it")
     settings = build_settings(settings_file, sets=sets)
+    install(quiet=quiet or as_json)
     report = regress(baseline, list(inputs), tol, aircraft=aircraft, settings=settings, out_dir=out, jobs=jobs,
-                     command_line=shlex.join(["fdtool", "regress", *map(str, inputs)]),
-                     progress=None if (quiet or as_json) else (lambda m: click.echo(m, err=True)))
+                     command_line=command_line("regress", inputs))
     if junit is not None:
         write_junit(report, junit, overwrite=True)
     if as_json:

@@ -305,7 +305,7 @@ def fit_frequency(
     Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regressors]) for d in datas]
     ys, ydots = [], []
     for d in datas:
-        y, yd = _fd_output(spec, d)
+        y, yd = fd_output(spec, d)
         ys.append(y)
         ydots.append(yd)
     use_dot = all(yd is not None for yd in ydots)
@@ -321,8 +321,12 @@ def fit_frequency(
 _STATE_OF = {"alpha_dot": "alpha", "u_dot": "u", "q_dot": "q", "beta_dot": "beta", "p_dot": "p", "r_dot": "r"}
 
 
-def _fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarray | None]:
-    """Output for the frequency domain as ``y + ż``: derivatives by jω, not by differencing."""
+def fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarray | None]:
+    """Output of a model for the frequency domain as ``(y, z)`` with the fitted output ``y + ż``.
+
+    Angular accelerations and state derivatives enter as jω times the transform of ``z``
+    rather than by numerical differencing; ``z`` is None when the output is fitted as it is.
+    """
     if spec.form == "state_space":
         state = _STATE_OF[spec.output]
         key = {"p": "pdot", "q": "qdot", "r": "rdot"}.get(state)
@@ -473,186 +477,3 @@ def estimate(
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
     return results
-
-
-# -- files (the ``fdtool estimate`` command) ---------------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class EstimateRun:
-    """What :func:`estimate_file` did.
-
-    Attributes
-    ----------
-    results : list of EstimationResult
-    segments : list
-        The segments used (detected or manual).
-    out_dir : Path
-        Folder written.
-    rate_hz : float
-        Analysis sample rate, Hz.
-    """
-
-    results: list
-    segments: list
-    out_dir: Any
-    rate_hz: float
-
-    def summary(self) -> str:
-        """One block per result (see :meth:`EstimationResult.summary`)."""
-        head = f"{len(self.segments)} segment(s): " + ", ".join(
-            f"{a:.2f}-{b:.2f} s" for a, b in (segment_range(s) for s in self.segments))
-        return "\n\n".join([head] + [r.summary() for r in self.results])
-
-
-def _json_ready(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _json_ready(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_ready(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _json_ready(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if np.isfinite(v) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    return x
-
-
-def _model_entry(r: EstimationResult) -> dict[str, Any]:
-    """A result's JSON entry: table rows, fit statistics, and the regressor correlation matrix."""
-    d = r.to_dict()
-    if r.correlation is not None and len(r.regressors):
-        d["regressor_correlation"] = {"regressors": list(r.regressors), "matrix": np.asarray(r.correlation).tolist()}
-    d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
-    return d
-
-
-def estimate_file(
-    path: Any,
-    aircraft: Any,
-    out_dir: Any,
-    settings: Any = None,
-    segments: Sequence[tuple[float, float]] = (),
-    methods: Sequence[str] | None = None,
-    rate_hz: float | None = None,
-    overwrite: bool = False,
-    figures: bool = True,
-) -> EstimateRun:
-    """Read a log, estimate the derivatives and write ``derivatives.csv`` / ``.json`` (and plots).
-
-    Parameters
-    ----------
-    path : str or Path
-        Flight log (any format :func:`fdtool.read` knows).
-    aircraft : str, Path or AircraftConfig
-        Aircraft config.
-    out_dir : str or Path
-        Output folder, written atomically; it must not exist unless ``overwrite``.
-    settings : Settings, optional
-        Analysis settings (``resample``, ``maneuvers``, ``estimation``).
-    segments : sequence of (float, float)
-        Manual segments, s from the flight start; when empty, ``settings.maneuvers.segments``,
-        else the maneuver detector's usable segments.
-    methods : sequence of str, optional
-        Overrides ``settings.estimation.methods``.
-    rate_hz : float, optional
-        Analysis rate, Hz (default: ``settings.resample.rate_hz`` or the rate-gyro rate).
-    overwrite : bool
-        Replace an existing ``out_dir``.
-    figures : bool
-        Write ``<model>_<method>_fit.png``, ``_residuals.png`` and ``<model>_estimates.png``.
-
-    Returns
-    -------
-    EstimateRun
-
-    Raises
-    ------
-    FdtoolError
-        Missing or unreadable file, bad config or settings, no segments, a failed fit.
-    """
-    from pathlib import Path
-
-    from .. import read
-    from ..aircraft import load_aircraft
-    from ..channels import apply_mapping
-    from ..errors import ReaderError
-    from ..io.atomic import atomic_directory
-    from ..settings import Settings
-    from ..version import __version__
-
-    settings = settings or Settings()
-    if methods:
-        settings = settings.replace(estimation=dataclasses.replace(settings.estimation, methods=tuple(methods)))
-    check_settings(settings.estimation)
-    out = Path(out_dir)
-    if out.exists() and not overwrite:
-        raise ConfigError(f"{out} exists; use --overwrite to replace it")
-    ac = load_aircraft(aircraft)
-    p = Path(path)
-    if not p.exists():
-        raise ReaderError(f"{p}: no such file")
-    raw = read(p)
-    mapped = apply_mapping(raw, ac)
-    for need in ("p", "q", "r"):
-        if need not in mapped:
-            raise EstimationError(f"{p}: no {need!r} channel after mapping with {ac.path or ac.name} "
-                                  f"(the moment equations need body rates)")
-    rate = rate_hz if rate_hz and rate_hz > 0 else settings.resample.rate_hz
-    if not rate or rate <= 0:
-        rate = float(round(min(max(mapped[c].rate_hz for c in ("p", "q", "r")), settings.resample.max_rate_hz), 6))
-    flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
-    segs: list[Any] = list(segments) or [tuple(s) for s in settings.maneuvers.segments]
-    if segs:
-        try:
-            from ..maneuvers import manual_segments
-
-            segs = list(manual_segments(segs, flight, ac, settings.maneuvers))
-        except ImportError:
-            pass
-    else:
-        try:
-            from ..maneuvers import detect_maneuvers
-        except ImportError:
-            raise EstimationError("no --segment given and maneuver detection is not installed: "
-                                  "give the maneuvers as --segment START:END") from None
-        found = detect_maneuvers(flight, ac, settings.maneuvers)
-        segs = [s for s in found if getattr(s, "rating", "good") != "poor"]
-        if not segs:
-            raise EstimationError(f"{p}: maneuver detection found no usable maneuver "
-                                  f"({len(found)} poor); give --segment START:END")
-    results = estimate(flight, ac, segs, settings.estimation)
-    from .results import results_frame
-
-    frame = results_frame(results)
-    doc = {
-        "provenance": {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
-                       "aircraft": ac.name, "settings_hash": settings.hash(), "rate_hz": rate,
-                       "segments": [list(segment_range(s)) for s in segs]},
-        "models": [_model_entry(r) for r in results],
-        "parameters": frame.to_dict(orient="records"),
-    }
-    with atomic_directory(out, overwrite=overwrite) as tmp:
-        frame.to_csv(tmp / "derivatives.csv", index=False)
-        import json
-
-        (tmp / "derivatives.json").write_text(json.dumps(_json_ready(doc), indent=2) + "\n", encoding="utf-8")
-        if figures:
-            import matplotlib.pyplot as plt
-
-            from ..plotting.estimation import plot_estimates, plot_fit, plot_residuals
-
-            dpi = settings.report.dpi
-            for r in results:
-                for suffix, fn in (("fit", plot_fit), ("residuals", plot_residuals)):
-                    fig = fn(r)
-                    fig.savefig(tmp / f"{r.model}_{r.method}_{suffix}.png", dpi=dpi)
-                    plt.close(fig)
-            for model in dict.fromkeys(r.model for r in results):
-                fig = plot_estimates([r for r in results if r.model == model])
-                fig.savefig(tmp / f"{model}_estimates.png", dpi=dpi)
-                plt.close(fig)
-    return EstimateRun(results, segs, out, float(rate))

@@ -72,18 +72,6 @@ def _png(fig: Any, dpi: int) -> bytes:
     return buf.getvalue()
 
 
-def history_of(result: Any) -> Any:
-    """The recursive estimate history a result carries (``extra["history"]``), or None.
-
-    An :class:`fdtool.estimation.recursive.EstimateHistory` (anything with ``names``,
-    ``times``, ``values`` and ``stderr``).
-    """
-    h = (getattr(result, "extra", None) or {}).get("history")
-    if h is not None and all(hasattr(h, k) for k in ("names", "times", "values", "stderr")):
-        return h
-    return None
-
-
 def _render(make: Callable[[], Any], dpi: int) -> tuple[bytes | None, str]:
     """PNG of the figure ``make()`` draws, or ``(None, reason)`` when it cannot be drawn."""
     try:
@@ -204,8 +192,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         Processes drawing the figures (default: :func:`fdtool.parallel.local_processes`).
     history : callable, optional
         ``history(result)`` -> the estimate history of a frequency-domain result
-        (:func:`fdtool.pipeline.estimate_history`), computed in the figure's job; a
-        result's own ``extra["history"]`` is used when it has one.
+        (:func:`fdtool.estimation.history.estimate_history`), computed in the figure's job.
     early : StartedFigures, optional
         The time-history and compatibility figures, started by :func:`start_flight_figures`
         while the derivatives were being estimated.
@@ -259,17 +246,15 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
                     "(on long flights the worst-fitted maneuvers); residuals below.",
                     "derivatives", lambda r=r: plot_fit(r))
     for r in outcome.results:
-        h = history_of(r)
-        if h is None and (history is None or not r.has_history):
+        if history is None or not r.has_history:
             continue
         tr = {n: truth_d[n] for n in r.table.names if n in truth_d} or None
-        draw = (lambda h=h, tr=tr: plot_estimate_history(h, tr)) if h is not None else \
-            (lambda r=r, tr=tr: plot_estimate_history(history(r), tr))
+        draw = (lambda r=r, tr=tr: plot_estimate_history(history(r), tr))
         add(f"history_{r.model}_{r.method}.png", f"{r.model}: recursive frequency-domain estimate histories ± σ",
             "Estimates of the recursive Fourier transform as data accumulate, from the first maneuver of the "
             "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", draw, wait=h is None)
+            "history", draw, wait=True)
     render = functools.partial(_render, dpi=dpi)
     now = [i for i, w in enumerate(waits) if not w]
     later = [i for i, w in enumerate(waits) if w]

@@ -1,4 +1,5 @@
-"""Result tables of one flight: derivatives (CSV, JSON, Markdown) and maneuvers (CSV).
+"""Result tables of one flight: derivatives (CSV, JSON, Markdown), maneuvers (CSV, JSON), compatibility
+(JSON, CSV): the one writer of each, whichever command produced it.
 
 The tables are the product an engineer signs, so they are written
 deterministically: rows in the order the estimator returned them (model, then
@@ -17,6 +18,7 @@ import pandas as pd
 
 from .._json import dumps_json, jsonable  # noqa: F401 - re-exported: the report's JSON is fdtool's one helper
 from ..estimation.results import TABLE_COLUMNS, EstimationResult, is_bias_parameter
+from ..vocabulary import as_segment
 
 #: fit statistics copied into every row of ``derivatives.csv`` (per model and method)
 FIT_COLUMNS = ("r2", "s", "pse", "condition_number", "n", "dof")
@@ -25,10 +27,11 @@ FIT_COLUMNS = ("r2", "s", "pse", "condition_number", "n", "dof")
 #: more are summarised in one line (derivatives.csv and .json always hold every one)
 MAX_BIAS_ROWS = 3
 
-#: columns of ``maneuvers.csv``
+#: columns of ``maneuvers.csv`` (then ``predicted_stderr``, JSON); ``maneuvers.json`` holds every field
+#: and the evidence
 MANEUVER_COLUMNS = (
     "index", "t_start", "t_end", "duration", "axis", "kind", "controls", "rating", "snr", "max_corr",
-    "dominant_freq_hz", "condition_number",
+    "dominant_freq_hz", "condition_number", "band_fraction",
 )
 
 
@@ -98,6 +101,10 @@ def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
         d["method"] = r.method or r.table.method
         d["confidence"] = r.table.confidence
         d["dof"] = r.table.dof
+        if r.correlation is not None and len(r.regressors):
+            d["regressor_correlation"] = {"regressors": list(r.regressors),
+                                          "matrix": np.asarray(r.correlation).tolist()}
+        d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
         models.append(d)
     return dumps_json({"flight_id": flight_id, "models": models, "provenance": dict(provenance or {})})
 
@@ -176,6 +183,7 @@ def maneuvers_frame(segments: Iterable[Any]) -> pd.DataFrame:
             "max_corr": _num(d.get("max_corr")),
             "dominant_freq_hz": _num(d.get("dominant_freq_hz")),
             "condition_number": _num(d.get("condition_number")),
+            "band_fraction": _num((d.get("evidence") or {}).get("band_fraction")),
             "predicted_stderr": json.dumps(jsonable(d.get("predicted_stderr") or {}), sort_keys=True),
         })
     return pd.DataFrame(rows, columns=list(MANEUVER_COLUMNS) + ["predicted_stderr"])
@@ -184,3 +192,38 @@ def maneuvers_frame(segments: Iterable[Any]) -> pd.DataFrame:
 def maneuvers_csv(segments: Iterable[Any]) -> str:
     """``maneuvers.csv`` text."""
     return maneuvers_frame(segments).to_csv(index=False, lineterminator="\n")
+
+
+def maneuvers_json(segments: Iterable[Any], flight: Any, flight_id: str, provenance: Mapping[str, Any],
+                   settings: Any) -> str:
+    """``maneuvers.json``: every segment's :meth:`~fdtool.vocabulary.Segment.to_dict` (evidence included),
+    the flight's time base and processing history, the ``[maneuvers]`` settings and the provenance."""
+    doc = {
+        "flight_id": flight_id,
+        "provenance": dict(provenance),
+        "settings": settings.to_dict()["maneuvers"],
+        "rate_hz": 1.0 / flight.dt if flight is not None and flight.dt > 0 else None,
+        "t_start": flight.t_start if flight is not None else None,
+        "t_end": flight.t_end if flight is not None else None,
+        "history": [h.to_dict() for h in flight.history] if flight is not None else [],
+        "segments": [as_segment(s).to_dict() for s in segments],
+    }
+    return dumps_json(doc)
+
+
+def compat_dict(compat: Any) -> dict[str, Any]:
+    """JSON content of ``compat.json`` (``{"enabled": false}`` when the stage did not run)."""
+    if compat is None:
+        return {"enabled": False}
+    return {"enabled": True, **compat.to_dict()}
+
+
+#: columns of ``compat.csv`` when the stage did not run
+COMPAT_COLUMNS = ("parameter", "value", "stderr", "ci_low", "ci_high", "significant", "determined")
+
+
+def compat_csv(compat: Any) -> str:
+    """``compat.csv``: the compatibility table, one row per instrument-error parameter (SI units)."""
+    if compat is None:
+        return ",".join(COMPAT_COLUMNS) + "\n"
+    return compat.table.to_csv(index=False, lineterminator="\n")

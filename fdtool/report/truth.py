@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 #: coefficients whose q derivative absorbs the α̇ derivative when the model has no α̇ term
@@ -62,3 +64,15 @@ def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
             elif f"Z_{reg}" in dim:
                 d[name] += ad * k * float(dim[f"Z_{reg}"])
     return d
+
+
+def load_truth(log_path: str | Path) -> dict | None:
+    """The simulator's ``<log>.truth.json`` beside a log, when there is one (None otherwise, or unreadable)."""
+    p = Path(str(log_path) + ".truth.json")
+    if not p.exists():
+        return None
+    try:
+        d = json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+    return d if isinstance(d, dict) else None

@@ -69,8 +69,9 @@ def test_estimate_writes_tables(files: tuple[Path, Path], tmp_path: Path, capsys
     corr = ee_cm["regressor_correlation"]
     assert corr["regressors"] == ["alpha", "q", "de"] and len(corr["matrix"]) == 3
     assert corr["matrix"][0][0] == pytest.approx(1.0)
-    assert doc["provenance"]["segments"] == [[0.0, 12.0]]
-    assert (out / "Cm_estimates.png").exists() and (out / "Cm_ee_fit.png").exists()
+    assert ee_cm["segments"] == [[0.0, 12.0]] and len(doc["provenance"]["input_sha256"]) == 64
+    assert (out / "figures" / "estimates_Cm.png").exists() and (out / "figures" / "fit_Cm_ee.png").exists()
+    assert not (out / "report.html").exists()
     assert "Cm by ee" in stdout
     # an existing output is not overwritten silently
     code, _, err = _run(capsys, "estimate", str(log), "--aircraft", str(cfg), "--segment", "0:12",

@@ -64,7 +64,9 @@ def test_compat_command_writes_outputs(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "q_bias" in text and "alpha_scale" in text
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["compat.json", "compat.csv", "compat_outputs.png", "compat_residuals.png"])
+        ["compat.json", "compat.csv", "maneuvers.csv", "maneuvers.json", "outcome.json", "figures"])
+    assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
+        ["compat_reconstruction.png", "compat_residuals.png", "timeline.png"])
     d = json.loads((out / "compat.json").read_text())
     rows = {r["parameter"]: r for r in d["parameters"]}
     q = rows["q_bias"]
@@ -80,7 +82,8 @@ def test_compat_command_writes_outputs(tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err
     assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--overwrite", "--no-figures",
                  "--rate", "25"]) == 0
-    assert not (out / "compat_outputs.png").exists()
+    assert not (out / "figures").exists()
+    assert json.loads((out / "outcome.json").read_text())["summary"]["rate_hz"] == 25.0
 
 
 def test_compat_command_bad_input(tmp_path, capsys):

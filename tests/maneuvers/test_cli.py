@@ -16,7 +16,8 @@ from fdtool.cli.options import parse_segment, parse_segments, segment_option
 from fdtool.errors import ConfigError
 from fdtool.io import write
 from fdtool.maneuvers import detect_maneuvers
-from fdtool.maneuvers.run import OutputExistsError, run_maneuvers, write_maneuvers
+from fdtool.pipeline import process_flight
+from fdtool.report.tables import maneuvers_json
 from fdtool.plotting.maneuvers import plot_maneuvers
 from fdtool.settings import Settings
 
@@ -76,10 +77,11 @@ def test_cli_writes_tables_and_figure(log, configs_dir, tmp_path, capsys):
         assert {"t_start", "t_end", "axis", "kind", "rating", "snr", "max_corr", "dominant_freq_hz"} <= set(r)
     assert float(rows[0]["t_start"]) == pytest.approx(10.0, abs=0.1)
     doc = json.load(open(out / "maneuvers.json"))
-    assert doc["settings_hash"] == Settings().hash() and len(doc["source"]["sha256"]) == 64
+    assert doc["provenance"]["settings_hash"] == Settings().hash() and len(doc["provenance"]["input_sha256"]) == 64
     assert [s["kind"] for s in doc["segments"]] == ["doublet", "doublet"]
     assert "Cm_de" in doc["segments"][0]["predicted_stderr"]
-    assert (out / "timeline.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "figures" / "timeline.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.load(open(out / "outcome.json"))["last_stage"] == "maneuvers"
     # never overwritten silently
     before = (out / "maneuvers.csv").read_bytes()
     code, _, err = _run(["maneuvers", str(log), "-a", str(configs_dir / "f4.toml"), "-o", str(out)], capsys)
@@ -129,16 +131,20 @@ def test_cli_bad_input(log, configs_dir, tmp_path, capsys):
     assert code == 2 and "Traceback" not in err
 
 
-def test_run_and_write_library(log, configs_dir, tmp_path):
-    run = run_maneuvers(log, configs_dir / "f4.toml", out_dir=None)
-    assert run.files == {} and len(run.segments) == 2 and run.flight.is_uniform
-    files = write_maneuvers(run.segments, run.flight, tmp_path, Settings(), figure=False)
-    assert set(files) == {"maneuvers.csv", "maneuvers.json"}
-    with pytest.raises(OutputExistsError):
-        write_maneuvers(run.segments, run.flight, tmp_path, Settings(), figure=False)
-    # an empty result still writes valid files
-    write_maneuvers([], run.flight, tmp_path / "empty", Settings(), figure=False)
-    assert json.load(open(tmp_path / "empty" / "maneuvers.json"))["segments"] == []
+def test_pipeline_stops_after_maneuvers(log, configs_dir, tmp_path):
+    ac = configs_dir / "f4.toml"
+    o = process_flight(log, ac, stop_after="maneuvers")
+    assert o.ok and o.out_dir == "" and len(o.segments) == 2 and o.flight.is_uniform and o.results == ()
+    assert o.compat is None and "compat" not in o.timings and "estimation" not in o.timings
+    quick = Settings.from_dict({"report": {"figures": False}})
+    o = process_flight(log, ac, quick, stop_after="maneuvers", dest=tmp_path / "m")
+    assert o.ok and sorted(p.name for p in (tmp_path / "m").iterdir()) == ["maneuvers.csv", "maneuvers.json",
+                                                                           "outcome.json"]
+    again = process_flight(log, ac, quick, stop_after="maneuvers", dest=tmp_path / "m")
+    assert again.status == "failed" and again.error_type == "OutputExistsError" and "--overwrite" in again.error
+    # an empty result still makes a valid file
+    doc = json.loads(maneuvers_json([], o.flight, o.flight_id, {}, Settings()))
+    assert doc["segments"] == [] and doc["rate_hz"] == pytest.approx(50.0)
 
 
 def test_plot_maneuvers_returns_figure():

@@ -8,7 +8,8 @@ import pytest
 
 import fdtool
 from fdtool.maneuvers import detect_maneuvers
-from fdtool.maneuvers.run import prepare_flight
+from fdtool.pipeline import prepare_flight
+from fdtool.settings import Settings
 
 CASES = [("f4_doublets.mcap", "f4"), ("f4_failure.mcap", "f4"), ("b747_lateral.csv", "b747"),
          ("uav_multisine.parquet", "aerosonde")]
@@ -21,7 +22,7 @@ def test_sample_flight_truth(repo_dir, configs_dir, log, ac):
         pytest.skip(f"{path} not built")
     truth = json.loads(path.with_name(log + ".truth.json").read_text())["maneuvers"]
     aircraft = fdtool.load_aircraft(configs_dir / f"{ac}.toml")
-    segs = detect_maneuvers(prepare_flight(fdtool.read(path), aircraft), aircraft)
+    segs = detect_maneuvers(prepare_flight(fdtool.read(path), aircraft, Settings(), path)[0], aircraft)
     found = 0
     for m in truth:
         axes = ("longitudinal", "lateral") if m["axis"] == "both" else (m["axis"],)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,8 @@ import pytest
 from fdtool.cli.main import main
 from fdtool.flight import Channel, FlightData
 from fdtool.io import write
-from fdtool.pipeline import exit_code, process_flight, run_batch
+from fdtool.batch import exit_code, run_batch
+from fdtool.pipeline import process_flight
 from fdtool.settings import Settings
 
 CFG = """
@@ -73,9 +76,9 @@ def test_exit_codes_of_sets_of_flights(tmp_path: Path, cfg: Path):
     a = process_flight(tmp_path / "nope.csv", cfg)
     b = process_flight(_csv(tmp_path / "thin.csv"), cfg)
     assert exit_code([a, b]) == 2          # nothing could be done: input errors only
-    b.status, b.error_type = "failed", "EstimationError"
+    b = dataclasses.replace(b, status="failed", error_type="EstimationError")
     assert exit_code([a, b]) == 1          # a flight failed in the analysis
-    b.status = "ok"
+    b = dataclasses.replace(b, status="ok")
     assert exit_code([a, b]) == 1 and exit_code([b]) == 0
 
 

@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 
 from fdtool.cli.main import main
-from fdtool.pipeline import process_flight, run_batch
+from fdtool.batch import run_batch
+from fdtool.pipeline import process_flight
 from fdtool.settings import Settings
 
 N_GOOD = 19

@@ -188,7 +188,7 @@ def test_two_runs_of_one_flight_into_one_folder(tmp_path: Path) -> None:
 
 
 def test_batch_time_limit_stops_the_flight(tmp_path: Path) -> None:
-    from fdtool.pipeline import run_batch
+    from fdtool.batch import run_batch
     from fdtool.settings import Settings
 
     out = tmp_path / "out"

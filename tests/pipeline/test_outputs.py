@@ -91,14 +91,14 @@ def test_dot_named_logs_never_touch_out_or_its_parent(tmp_path: Path) -> None:
 
 def test_id_from_inside_the_file_is_made_safe(tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
     """An id stored in the log (MCAP metadata, a CSV folder name) cannot leave ``--out`` either."""
-    import fdtool.io as fio
+    import fdtool.pipeline as pl
 
-    real = fio.read
+    real = pl.read
 
     def read(path, **kw):  # noqa: ANN001, ANN003
         return real(path, **kw).with_meta(flight_id="../../escaped")
 
-    monkeypatch.setattr(fio, "read", read)
+    monkeypatch.setattr(pl, "read", read)
     o = process_flight(_sample_csv(tmp_path, "x.csv"), "b747", QUICK.replace(), tmp_path / "out")
     assert o.status == "ok" and o.flight_id == "_.._escaped"
     assert (tmp_path / "out" / "_.._escaped" / "outcome.json").is_file()

@@ -124,7 +124,8 @@ def test_flight_outputs_and_valid_html(tmp_path: Path):
     assert "data:image/png;base64," in html and "<script" not in html and "http://" not in html
     assert "a &lt;b&gt;warning&lt;/b&gt;" in html  # autoescaped
     assert "Cm_0 poorly determined" in html and "Truth inside interval" in html
-    assert json.loads((tmp_path / "compat.json").read_text()) == {"enabled": False}
+    compat_doc = json.loads((tmp_path / "compat.json").read_text())
+    assert compat_doc["enabled"] is False and compat_doc["provenance"]["input_sha256"] == "0" * 64
     oc = json.loads((tmp_path / "outcome.json").read_text())
     assert oc["status"] == "ok" and oc["input_sha256"] == "0" * 64 and oc["warnings"]
 
