@@ -1,7 +1,8 @@
 """The ``fdtool`` command group.
 
 Commands are imported lazily (``fdtool info`` does not pay for the estimation
-code).  Every :class:`~fdtool.errors.FdtoolError` and every operating-system error
+code).  fdtool's own are the one-line entries of :data:`COMMANDS`; other packages add
+subcommands through ``[project.entry-points."fdtool.commands"]`` (:func:`plugin_commands`).  Every :class:`~fdtool.errors.FdtoolError` and every operating-system error
 (no space, read-only file system, permission denied) becomes one line on stderr and
 exit status 2; ``--debug`` shows the traceback instead.  Warnings are printed
 one line each on stderr.  Matplotlib keeps its cache in fdtool's own folder
@@ -38,18 +39,38 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: entry-point group through which other packages add subcommands: ``name = "module:click_command"``
+COMMAND_GROUP = "fdtool.commands"
+
+
+def plugin_commands() -> dict[str, str]:
+    """Subcommands other packages add (entry points of :data:`COMMAND_GROUP`), ``name -> "module:attr"``;
+    they cannot replace one of fdtool's own :data:`COMMANDS`."""
+    from importlib import metadata
+
+    return {ep.name: ep.value for ep in metadata.entry_points(group=COMMAND_GROUP) if ep.name not in COMMANDS}
+
+
 class LazyGroup(click.Group):
-    """A click group whose commands are imported on first use."""
+    """A click group whose commands (fdtool's and the plugins') are imported on first use."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
-        return sorted(COMMANDS)
+        return sorted({**COMMANDS, **plugin_commands()})
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
-        target = COMMANDS.get(cmd_name)
+        target = COMMANDS.get(cmd_name) or plugin_commands().get(cmd_name)
         if target is None:
             return None
         mod, _, attr = target.partition(":")
-        return getattr(importlib.import_module(mod), attr)
+        try:
+            cmd = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError) as e:
+            if cmd_name in COMMANDS:
+                raise
+            raise click.ClickException(f"command {cmd_name!r} of a plugin cannot be loaded ({target}: {e})") from None
+        if not isinstance(cmd, click.Command):
+            raise click.ClickException(f"command {cmd_name!r} ({target}) is not a click command")
+        return cmd
 
 
 def _showwarning(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:

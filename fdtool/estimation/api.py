@@ -27,6 +27,7 @@ from ..errors import ConfigError, DataQualityWarning, EstimationError, Identifia
 from ..flight import FlightData
 from ..settings import EstimationSettings
 from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2
+from .covariance import COV_TYPES, apply_policy
 from .coefficients import CoefficientData, segment_coefficients, segment_range
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
@@ -43,7 +44,7 @@ def check_settings(settings: EstimationSettings) -> None:
     bad = [m for m in settings.methods if m not in ("ee", "fd")]
     if bad or not settings.methods:
         raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee' and/or 'fd'")
-    if settings.cov_type not in ("colored", "conventional"):
+    if settings.cov_type not in COV_TYPES:
         raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
     if not 0.0 < settings.confidence < 1.0:
         raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
@@ -127,12 +128,9 @@ def fit_equation_error(
     settings : EstimationSettings, optional
         ``confidence``, ``cov_type`` (the standard error the intervals use) and
         ``stepwise`` (choose the regressors among the model's by stepwise regression).
-        With ``cov_type = "colored"`` the corrected standard error is never reported
-        below the conventional one, carries the small-sample factor
-        sqrt(N_eff/(N_eff − n)) with N_eff = N (σ_conv/σ_col)², and ``table.dof``, the
-        degrees of freedom the t intervals use, is the smaller of min(N_eff) − n and
-        the fewest Satterthwaite degrees of freedom of the regressors' corrected
-        variances (:func:`fdtool.estimation.ols.colored_dof`).
+        The standard errors and ``table.dof`` follow the covariance policy of
+        :mod:`fdtool.estimation.covariance` (the Satterthwaite degrees of freedom are
+        :func:`fdtool.estimation.ols.colored_dof`).
 
     Returns
     -------
@@ -186,41 +184,18 @@ def fit_equation_error(
     names = [spec.parameter(r) for r in regs]
     names += _bias_names(spec, nb) if nb else []
     units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
-    use_colored = settings.cov_type == "colored"
-    if use_colored:
-        # The residual-autocorrelation estimate is itself noisy and, on short records,
-        # biased low (the residuals are orthogonal to the regressors); below the
-        # conventional value it says "whiter than white", which is sampling error.
-        # The conventional standard error is therefore a floor (the raw corrected ones
-        # stay in extra["stderr_colored"]).
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = np.where(fit.stderr_colored > 0, fit.stderr_conventional / fit.stderr_colored, 1.0)
-        k = np.maximum(k, 1.0)
-        # Small-sample correction, the coloured analogue of s² = SSE/(N − n): each
-        # parameter's effective number of independent samples is N_eff = N (σ_conv/σ_col)²;
-        # its variance is scaled by N_eff/(N_eff − n), and the intervals use Student t
-        # with the effective degrees of freedom of the least determined parameter.
-        npar = len(regs) + nb  # regressors and biases
-        ratio = fit.stderr_colored * k / np.where(fit.stderr_conventional > 0, fit.stderr_conventional, 1.0)
-        neff = np.minimum(fit.n / np.maximum(ratio, 1.0) ** 2, float(fit.n))
-        k = k * np.sqrt(neff / np.maximum(neff - npar, 1.0))
-        cov = fit.cov_colored * np.outer(k, k)
-        se = fit.stderr_colored * k
-        dof_eff = int(max(1, np.floor(np.min(neff)) - npar))
-        # A slowly varying regressor leans on a few low-frequency residual ordinates, so
-        # its corrected variance has far fewer degrees of freedom than N_eff suggests
-        # (ols.colored_dof; the calibration of benchmarks/calibration.py needs it): the
-        # t quantile uses the fewest among the regressors' parameters (the biases sit
-        # at zero frequency, about 1 dof, and are trim terms, not derivatives).
-        nreg = len(regs)
-        if nreg and fit.dof_colored is not None and np.all(np.isfinite(fit.dof_colored[:nreg])):
-            dof_eff = int(max(1, min(dof_eff, np.floor(np.min(fit.dof_colored[:nreg])))))
-    else:
-        cov, se = fit.cov_conventional, fit.stderr_conventional
-        dof_eff = fit.dof
+    # the one covariance policy of every method (fdtool.estimation.covariance): floor at the
+    # conventional standard error, effective samples, small-sample factor, effective dof; the t
+    # quantile uses the fewest Satterthwaite dof among the regressors' parameters (the biases sit
+    # at zero frequency, about 1 dof, and are trim terms, not derivatives)
+    nreg = len(regs)
+    sat = None
+    if nreg and fit.dof_colored is not None and np.all(np.isfinite(fit.dof_colored[:nreg])):
+        sat = fit.dof_colored[:nreg]
+    pol = apply_policy(fit.cov_colored, fit.cov_conventional, fit.n, len(regs) + nb, settings.cov_type, sat)
+    cov, se, dof_eff = pol.cov, pol.stderr, pol.dof
     table = DerivativeTable(tuple(names), fit.theta, se, fit.stderr_conventional, cov, dof_eff,
-                            settings.confidence, "ee", "colored" if use_colored else "conventional",
-                            tuple(units), spec.name)
+                            settings.confidence, "ee", pol.cov_type, tuple(units), spec.name)
     nr = len(regs)
     corr = fit.correlation[:nr, :nr] if nr else np.zeros((0, 0))
     max_corr = 0.0
@@ -248,9 +223,8 @@ def fit_equation_error(
     return EstimationResult(
         model=spec.name, method="ee", table=table, fit=stats, time=time, measured=z, modelled=fit.fitted,
         regressors=tuple(regs), correlation=corr, segments=tuple(d.segment for d in datas),
-        warnings=tuple(notes), steps=steps,
-        extra={"spec": spec.to_dict(), "output_unit": spec.output_unit,
-               "stderr_colored": fit.stderr_colored.tolist(), "segment_slices": [(s.start, s.stop) for s in slices]},
+        warnings=tuple(notes), steps=steps, extra={"spec": spec.to_dict()}, output_unit=spec.output_unit,
+        stderr_colored=pol.stderr_colored, segment_slices=tuple((s.start, s.stop) for s in slices),
     )
 
 
@@ -351,7 +325,7 @@ def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[Estimatio
     -------
     tuple of EstimationResult
         Copies of ``a`` and ``b`` with the disagreements added to ``warnings`` and
-        ``extra["agreement"]`` (per parameter: difference, combined σ, agrees).
+        ``agreement`` (per parameter: difference, combined σ, agrees).
     """
     ta, tb = a.table, b.table
     tq = max(ta.t_quantile, tb.t_quantile)
@@ -372,9 +346,8 @@ def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[Estimatio
         warnings.warn(m, DataQualityWarning, stacklevel=2)
     out = []
     for r, other in ((a, b), (b, a)):
-        extra = dict(r.extra)
-        extra["agreement"] = {"with": other.method, "parameters": agree}
-        out.append(dataclasses.replace(r, warnings=tuple(r.warnings) + tuple(msgs), extra=extra))
+        out.append(dataclasses.replace(r, warnings=tuple(r.warnings) + tuple(msgs),
+                                       agreement={"with": other.method, "parameters": agree}))
     return out[0], out[1]
 
 

@@ -64,13 +64,13 @@ from ..channels import CANONICAL
 from ..dsp.fourier import fourier_transform
 from ..errors import ConfigError, EstimationError, IdentifiabilityWarning
 from ..vocabulary import COLLINEAR_R, POOR_R2
+from .covariance import COV_TYPES, apply_policy
 from .results import DerivativeTable, EstimationResult
 
 __all__ = ["fit_frequency_domain", "fit_state_space_row", "state_row_problem", "input_zoh_mask", "frequency_grid",
            "BOUNDARY", "STATE_ROW_PREFIX"]
 
 BOUNDARY = ("estimate", "measured", "ignore")
-COV_TYPES = ("colored", "conventional")
 
 #: Prefix of the dimensional derivatives of each state equation (docs/interfaces.md).
 STATE_ROW_PREFIX: dict[str, str] = {
@@ -370,7 +370,23 @@ def _solve(segs: Sequence[_SegmentFT], freqs_hz: np.ndarray, p: int,
         "theta": theta, "cov_conv": cov_conv, "cov_col": cov_col, "cov_seed": cov_seed, "s2": s2,
         "kappa": kappa, "dof": dof, **_fit_statistics(freqs_hz, E, T, Y_c, rss, dof, P, np.vstack(Xr)),
         "measured": Y_c, "modelled": model_c, "spectrum": kappa * S, "n_eq": n_eq, "P": P,
+        "n_independent": independent_equations(freqs_hz, [s.n * s.dt for s in segs]),
     }
+
+
+def independent_equations(freqs_hz: np.ndarray, durations_s: Sequence[float]) -> float:
+    """Independent real equations of a frequency-domain fit: ``Σ 2 m min(1, Δf T)`` over the segments.
+
+    Transforms at frequencies closer than ``1/T`` are correlated (the Dirichlet kernel
+    of a record of length ``T`` s is ``1/T`` Hz wide), so ``m`` frequencies ``Δf`` Hz apart
+    hold about ``m Δf T`` independent complex ordinates when ``Δf < 1/T``
+    (:mod:`fdtool.estimation.covariance`, rule 1).
+    """
+    m = int(np.size(freqs_hz))
+    if m == 0:
+        return 0.0
+    df = float(np.median(np.diff(freqs_hz))) if m > 1 else float("inf")
+    return float(sum(2.0 * m * min(1.0, df * T) for T in durations_s))
 
 
 def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_segs: list[np.ndarray] | None,
@@ -445,18 +461,25 @@ def _zoh_mask(zoh: Sequence[bool] | None, p: int) -> np.ndarray | None:
     return mask
 
 
+def fd_policy(sol: Mapping[str, Any], p: int, cov_type: str) -> Any:
+    """:func:`fdtool.estimation.covariance.apply_policy` for the first ``p`` parameters of a solve: the
+    independent equations as the data, the conventional variances scaled to them for the floor,
+    and the coloured residual scale's Satterthwaite dof for every parameter."""
+    n_ind = float(sol["n_independent"])
+    return apply_policy(sol["cov_col"][:p, :p], sol["cov_conv"][:p, :p], n_ind, int(np.size(sol["theta"])),
+                        cov_type, np.full(p, float(sol["dof"])), white_scale=float(sol["n_eq"]) / max(n_ind, 1.0))
+
+
 def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[str] | None, model: str,
                   confidence: float, cov_type: str, freqs_hz: np.ndarray, n_seg: int,
                   segment_times: Sequence[tuple[float, float]], emit_warnings: bool,
                   extra: Mapping[str, Any] | None = None) -> EstimationResult:
     p = len(names)
-    cov_c = sol["cov_conv"][:p, :p]
-    cov_k = sol["cov_col"][:p, :p]
-    cov = cov_k if cov_type == "colored" else cov_c
-    se = np.sqrt(np.clip(np.diag(cov), 0, None))
-    se_conv = np.sqrt(np.clip(np.diag(cov_c), 0, None))
+    # the one covariance policy of every method (fdtool.estimation.covariance); the Satterthwaite
+    # dof of the frequency domain are those of its coloured residual scale, one for all parameters
+    pol = fd_policy(sol, p, cov_type)
+    cov, se, se_conv, dof = pol.cov, pol.stderr, pol.stderr_conventional, pol.dof
     theta = sol["theta"][:p]
-    dof = max(int(round(sol["dof"])), 1)
     table = DerivativeTable(names=tuple(names), values=theta, stderr=se, stderr_conventional=se_conv, cov=cov,
                             dof=dof, confidence=confidence, method="fd", cov_type=cov_type,
                             units=tuple(units) if units else (), model=model)
@@ -483,10 +506,8 @@ def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[
     }
     seg_index = np.repeat(np.arange(n_seg), freqs_hz.size)
     ex = {
-        "segment_index": seg_index,
         "nuisance": sol["theta"][p:],
         "stderr_seed_eq12": np.sqrt(np.clip(np.diag(sol["cov_seed"][:p, :p]), 0, None)),
-        "stderr_colored": np.sqrt(np.clip(np.diag(cov_k), 0, None)),
         "residual_spectrum": sol["spectrum"],
     }
     if extra:
@@ -495,7 +516,8 @@ def _build_result(sol: Mapping[str, Any], names: Sequence[str], units: Sequence[
                             frequency_hz=np.tile(freqs_hz, n_seg), measured=sol["measured"],
                             modelled=sol["modelled"], regressors=tuple(names), correlation=corr,
                             segments=tuple((float(a), float(b)) for a, b in segment_times),
-                            warnings=tuple(warn), extra=ex)
+                            warnings=tuple(warn), extra=ex, stderr_colored=pol.stderr_colored,
+                            segment_index=seg_index)
 
 
 def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | Sequence[np.ndarray], dt: float,

@@ -30,7 +30,8 @@ import pandas as pd
 
 from ..dsp.fourier import _discrete_sum, _end_correction_name, assemble_transform
 from ..errors import ConfigError, EstimationError
-from .frequency import _SegmentFT, _build_result, _check_common, _solve, _zoh_mask, input_zoh_mask, state_row_problem
+from .frequency import (_SegmentFT, _build_result, _check_common, _solve, _zoh_mask, fd_policy, input_zoh_mask,
+                        state_row_problem)
 from .results import EstimationResult
 
 __all__ = ["EstimateHistory", "recursive_fd", "recursive_state_space_row"]
@@ -197,10 +198,11 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
             ses_c.append(np.full(p, np.nan))
             last_sol = None
             continue
-        cov = sol["cov_col"] if cov_type == "colored" else sol["cov_conv"]
+        # each update's ±σ under the covariance policy of the batch estimates
+        pol = fd_policy(sol, p, cov_type)
         vals.append(sol["theta"][:p])
-        ses.append(np.sqrt(np.clip(np.diag(cov)[:p], 0, None)))
-        ses_c.append(np.sqrt(np.clip(np.diag(sol["cov_conv"])[:p], 0, None)))
+        ses.append(pol.stderr)
+        ses_c.append(pol.stderr_conventional)
         last_sol = sol
     if last_sol is None:
         raise EstimationError(f"recursive_fd: the {model or 'model'} regression could not be solved on the whole "

@@ -13,7 +13,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import special
+
+from .covariance import t_quantile
 
 TABLE_COLUMNS = (
     "model", "parameter", "value", "stderr", "stderr_conventional", "ci_low", "ci_high",
@@ -119,15 +120,31 @@ class DerivativeTable:
 
     @property
     def t_quantile(self) -> float:
-        """Two-sided quantile of the interval (Student t with ``dof``, normal if ``dof`` ≤ 0)."""
-        a = 0.5 * (1.0 + self.confidence)
-        # scipy.special's quantiles are the ones scipy.stats.t / norm call (bit-identical);
-        # importing scipy.stats would cost ~1 s on every run.
-        return float(special.stdtrit(self.dof, a)) if self.dof > 0 else float(special.ndtri(a))
+        """Two-sided quantile of the table's ``confidence`` interval (Student t with ``dof``, normal if
+        ``dof`` ≤ 0; :func:`fdtool.estimation.covariance.t_quantile`)."""
+        return t_quantile(self.confidence, self.dof)
 
-    def conf_int(self) -> np.ndarray:
-        """Confidence intervals, ``(n, 2)`` array of ``[low, high]``."""
-        h = self.t_quantile * self.stderr
+    def conf_int(self, alpha: float | None = None) -> np.ndarray:
+        """Confidence intervals, ``(n, 2)`` array of ``[low, high]`` (units of the parameters).
+
+        Parameters
+        ----------
+        alpha : float, optional
+            Significance level: the intervals hold ``1 - alpha`` (``alpha=0.05``: 95 %);
+            by default the table's ``confidence``.  As in statsmodels' ``conf_int(alpha)``.
+
+        Raises
+        ------
+        ValueError
+            ``alpha`` not strictly between 0 and 1.
+        """
+        if alpha is None:
+            q = self.t_quantile
+        else:
+            if not 0.0 < alpha < 1.0:
+                raise ValueError(f"conf_int: alpha must lie strictly between 0 and 1, got {alpha!r}")
+            q = t_quantile(1.0 - alpha, self.dof)
+        h = q * self.stderr
         return np.column_stack([self.values - h, self.values + h])
 
     @property
@@ -152,6 +169,14 @@ class DerivativeTable:
             "method": [self.method] * len(self),
             "unit": list(self.units),
         }, columns=list(TABLE_COLUMNS))
+
+
+#: fields of :class:`EstimationResult` that used to ride in ``extra``
+_TYPED_EXTRAS = ("stderr_colored", "segment_slices", "segment_index", "output_unit", "agreement")
+
+
+def _is_unset(v: Any) -> bool:
+    return v is None or (isinstance(v, (str, tuple)) and len(v) == 0)
 
 
 @dataclass(frozen=True)
@@ -186,8 +211,24 @@ class EstimationResult:
         "This result may be wrong" messages (collinearity, poor determination, poor fit).
     steps : tuple of mapping
         Stepwise-regression steps, when the structure was chosen that way.
+    stderr_colored : numpy.ndarray or None
+        Raw coloured-residual corrected standard errors, before the covariance policy's
+        floor and small-sample factor (:mod:`fdtool.estimation.covariance`).
+    segment_slices : tuple of (int, int)
+        Time domain: ``(start, stop)`` of each segment's samples in ``time``/``measured``.
+    segment_index : numpy.ndarray or None
+        Frequency domain: the segment of each entry of ``frequency_hz``/``measured``.
+    output_unit : str
+        Unit of ``measured``/``modelled`` (``"1"`` for a coefficient, ``"rad/s^2"``...).
+    agreement : mapping or None
+        The comparison with the other method (:func:`fdtool.estimation.api.compare_methods`):
+        ``{"with": method, "parameters": {name: {difference, combined_stderr, agrees}}}``.
     extra : mapping
-        Method-specific extras (estimate histories of the recursive transform...).
+        Method-specific details without a field of their own (the frequency domain's
+        residual spectrum, nuisance estimates, the seed's eq. 12 standard errors).  For
+        one release it also repeats the typed fields above under their names
+        (``extra["segment_slices"]``...), and a result built with them only in ``extra``
+        gets its typed fields from there.
     """
 
     model: str
@@ -204,6 +245,28 @@ class EstimationResult:
     warnings: tuple[str, ...] = ()
     steps: tuple[Mapping[str, Any], ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
+    stderr_colored: np.ndarray | None = None
+    segment_slices: tuple[tuple[int, int], ...] = ()
+    segment_index: np.ndarray | None = None
+    output_unit: str = ""
+    agreement: Mapping[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        extra = dict(self.extra or {})
+        # a result built the old way (everything in extra) gets its typed fields from there ...
+        for name in _TYPED_EXTRAS:
+            if name in extra and _is_unset(getattr(self, name)):
+                object.__setattr__(self, name, extra[name])
+        if self.stderr_colored is not None:
+            object.__setattr__(self, "stderr_colored", _ro(self.stderr_colored, 1))
+        if self.segment_index is not None:
+            object.__setattr__(self, "segment_index", np.asarray(self.segment_index, dtype=int))
+        object.__setattr__(self, "segment_slices", tuple((int(a), int(b)) for a, b in self.segment_slices))
+        # ... and, for one release, extra repeats them for code that reads them there
+        for name in _TYPED_EXTRAS:
+            if not _is_unset(getattr(self, name)):
+                extra[name] = getattr(self, name)
+        object.__setattr__(self, "extra", extra)
 
     @property
     def has_history(self) -> bool:

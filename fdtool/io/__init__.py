@@ -1,7 +1,9 @@
 """Readers and writers behind :func:`read` and :func:`write`.
 
 The format of a log is chosen by explicit name, then by the file suffix, then by
-the file's first bytes (magic).  Every reader returns a
+the file's first bytes (each format's own sniffing).  Formats are registered in
+:mod:`fdtool.io.registry`: fdtool's own, and those other packages add through the
+``fdtool.readers`` entry points.  Every reader returns a
 :class:`~fdtool.flight.FlightData` with times in float64 seconds from the
 earliest sample of the file and ``meta`` keys ``format``, ``path``, ``sha256``,
 ``start_time_ns`` and ``flight_id``; the ``read`` step is in its history.
@@ -14,80 +16,28 @@ which extra to install when one is missing.
 from __future__ import annotations
 
 import glob as _glob
-import importlib
 import os
 import stat
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 from .._paths import checked_stat, special_kind
 from ..errors import ReaderError, os_error
 from ..flight import FlightData
-from ._common import sha256_file
+from ._common import RawChannel, build_flight, sha256_file
+from .registry import BUILTIN, Format, formats, sniff
 
 
-@dataclass(frozen=True)
-class Format:
-    """One log format.
-
-    Attributes
-    ----------
-    name : str
-        Format name (``format=`` of :func:`read` / :func:`write`).
-    suffixes : tuple of str
-        File suffixes (lowercase, with the dot).
-    magic : tuple of bytes
-        Possible first bytes of a file.
-    reader : str
-        ``"module:function"`` of the reader (imported on use).
-    writer : str or None
-        ``"module:function"`` of the writer, if the format can be written.
-    """
-
-    name: str
-    suffixes: tuple[str, ...]
-    magic: tuple[bytes, ...]
-    reader: str
-    writer: str | None = None
-
-    def _load(self, target: str) -> Callable[..., Any]:
-        mod, _, attr = target.partition(":")
-        return getattr(importlib.import_module(mod), attr)
-
-
-#: format name -> :class:`Format`
-FORMATS: dict[str, Format] = {
-    "mcap": Format("mcap", (".mcap",), (b"\x89MCAP",), "fdtool.io.mcap:read_mcap", "fdtool.io.mcap:write_mcap"),
-    "parquet": Format("parquet", (".parquet", ".pq"), (b"PAR1",), "fdtool.io.parquet:read_parquet",
-                      "fdtool.io.parquet:write_parquet"),
-    "ulog": Format("ulog", (".ulg", ".ulog"), (b"ULog\x01\x12\x35",), "fdtool.io.ulog:read_ulog"),
-    "dataflash": Format("dataflash", (".bin",), (b"\xa3\x95\x80",), "fdtool.io.dataflash:read_dataflash"),
-    "csv": Format("csv", (".csv", ".tsv", ".txt"), (), "fdtool.io.csv:read_csv", "fdtool.io.csv:write_csv"),
-    # legacy analysis data (SIDPAC, FVSysID): MATLAB v5 matrices and whitespace ASCII tables
-    "mat": Format("mat", (".mat",), (b"MATLAB 5.0 MAT-file",), "fdtool.io.matlab:read_mat"),
-    "ascii": Format("ascii", (".asc",), (), "fdtool.io.ascii:read_ascii"),
-}
+#: fdtool's own formats by name (:data:`fdtool.io.registry.BUILTIN`); :func:`fdtool.io.registry.formats`
+#: adds those of installed plugins
+FORMATS: dict[str, Format] = BUILTIN
 
 
 def _sniff(path: Path) -> str | None:
-    """Format from the first bytes of ``path`` (None when nothing matches)."""
+    """Format from the first bytes of ``path`` (None when nothing matches), each format's own sniffing."""
     with open(path, "rb") as f:
         head = f.read(4096)
-    for fmt in FORMATS.values():
-        if any(head.startswith(m) for m in fmt.magic):
-            return fmt.name
-    # text with a delimiter in its first line: a CSV/TSV
-    try:
-        first = head[:64].decode("utf-8").splitlines()[0] if head else ""
-    except UnicodeDecodeError:
-        return None
-    if any(d in first for d in (",", "\t", ";")):
-        return "csv"
-    # numeric rows separated by blanks (after a header, perhaps): a legacy ASCII table
-    from .ascii import sniff_ascii
-
-    return "ascii" if sniff_ascii(head) else None
+    return sniff(head)
 
 
 #: what an input path stands for (:func:`classify_input`)
@@ -217,22 +167,23 @@ def detect_format(path: str | Path, format: str | None = None) -> str:  # noqa: 
         Missing or empty file, unknown explicit format, or a file nobody recognises.
     """
     p = Path(path)
+    known = formats()
     if format is not None:
-        if format not in FORMATS:
-            raise ReaderError(f"{p}: unknown format {format!r} (known: {', '.join(FORMATS)})")
+        if format not in known:
+            raise ReaderError(f"{p}: unknown format {format!r} (known: {', '.join(known)})")
         return format
     if stat.S_ISDIR(_stat(p).st_mode):
         folder_files(p)  # the folder rule: today CSV files only
         return "csv"
     check_input_file(p)
     suffix = p.suffix.lower()
-    for fmt in FORMATS.values():
+    for fmt in known.values():
         if suffix in fmt.suffixes:
             return fmt.name
     sniffed = _sniff(p)
     if sniffed is None:
         raise ReaderError(f"{p}: unknown format (suffix {suffix or 'none'!r}, unrecognised content); "
-                          f"give format= one of {', '.join(FORMATS)}")
+                          f"give format= one of {', '.join(known)}")
     return sniffed
 
 
@@ -276,8 +227,8 @@ def read(path: str | Path | Sequence[str | Path], format: str | None = None, **o
     fmt = detect_format(p, format)
     if kind == "folder" and fmt != "csv":
         raise ReaderError(f"{p}: is a directory, not a log file")
-    reader = FORMATS[fmt]._load(FORMATS[fmt].reader)
-    return reader(p, **options)
+    f = formats()[fmt]
+    return f.load(f.reader)(p, **options)
 
 
 def write(flight: FlightData, path: str | Path, format: str | None = None, **options: Any) -> Path:  # noqa: A002
@@ -300,20 +251,21 @@ def write(flight: FlightData, path: str | Path, format: str | None = None, **opt
         The written file.  ``read(write(f, p))`` gives back the names, units and values.
     """
     p = Path(path)
+    known = formats()
     if format is None:
         suffix = p.suffix.lower()
-        format = next((f.name for f in FORMATS.values() if suffix in f.suffixes and f.writer), None)
+        format = next((f.name for f in known.values() if suffix in f.suffixes and f.writer), None)
         if format is None:
             raise ReaderError(f"{p}: cannot tell the output format from suffix {suffix!r}; give format=")
-    if format not in FORMATS or FORMATS[format].writer is None:
-        writable = [f.name for f in FORMATS.values() if f.writer]
+    if format not in known or known[format].writer is None:
+        writable = [f.name for f in known.values() if f.writer]
         raise ReaderError(f"{p}: cannot write format {format!r} (writable: {', '.join(writable)})")
     overwrite = bool(options.pop("overwrite", False))
     if p.exists() and not overwrite:
         raise ReaderError(f"{p}: exists; pass overwrite=True (--overwrite) to replace it")
     if p.is_dir():
         raise ReaderError(f"{p}: is a directory")
-    writer = FORMATS[format]._load(FORMATS[format].writer)  # type: ignore[arg-type]
+    writer = known[format].load(known[format].writer)  # type: ignore[arg-type]
     return writer(flight, p, **options)
 
 
@@ -324,5 +276,5 @@ def read_records(paths: Sequence[str | Path], format: str | None = None, **optio
     return _read_records(paths, format=format, **options)
 
 
-__all__ = ["FORMATS", "INPUT_KINDS", "Format", "check_input_file", "classify_input", "detect_format", "folder_files",
-           "input_sha256", "read", "read_records", "write", "sha256_file"]
+__all__ = ["FORMATS", "INPUT_KINDS", "Format", "RawChannel", "build_flight", "check_input_file", "classify_input",
+           "detect_format", "folder_files", "formats", "input_sha256", "read", "read_records", "write", "sha256_file"]

@@ -17,7 +17,7 @@ METHOD_COLOURS = {"ee": "tab:blue", "fd": "tab:orange"}
 
 def _segments_of(result: Any) -> list[slice]:
     """Row ranges of each segment in the result's stacked time series."""
-    sl = (result.extra or {}).get("segment_slices")
+    sl = getattr(result, "segment_slices", ()) or None
     if sl:
         return [slice(a, b) for a, b in sl]
     n = 0 if result.measured is None else len(result.measured)
@@ -71,7 +71,7 @@ def plot_fit(result: Any, ax: Any = None, max_segments: int = MAX_SEGMENTS_SHOWN
     -------
     Figure
     """
-    unit = (result.extra or {}).get("output_unit", "")
+    unit = getattr(result, "output_unit", "")
     if ax is None and result.time is not None and result.measured is not None \
             and not np.iscomplexobj(result.measured):
         fig, (ax, ax_res) = plt.subplots(2, 1, sharex=True, figsize=(10.0, 4.2),

@@ -34,7 +34,7 @@ def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None, max_segments: int 
     result : EstimationResult
         A frequency-domain result (``method="fd"``): ``frequency_hz``,
         ``measured``, ``modelled`` complex, one block per segment
-        (``extra["segment_index"]``).
+        (``segment_index``).
     ax : pair of matplotlib Axes, optional
         Magnitude and phase axes; a new figure when omitted.
     max_segments : int
@@ -52,7 +52,8 @@ def plot_fd_fit(result: Any, ax: Sequence[Any] | None = None, max_segments: int 
     f = np.asarray(result.frequency_hz)
     meas = np.asarray(result.measured)
     mod = np.asarray(result.modelled)
-    seg = np.asarray(result.extra.get("segment_index", np.zeros(f.size, dtype=int)))
+    seg = getattr(result, "segment_index", None)
+    seg = seg if seg is not None else np.zeros(f.size, dtype=int)
     ids = [int(k) for k in np.unique(seg)]
     slices = [slice(int(np.flatnonzero(seg == k)[0]), int(np.flatnonzero(seg == k)[-1]) + 1) for k in ids]
     keep = [ids[i] for i in worst_segments(meas - mod, slices, max_segments)]
