@@ -280,7 +280,7 @@ class AircraftConfig:
 
     def write_toml(self, path: str | Path) -> Path:
         """Write the config to ``path`` (atomically) and return the path."""
-        from .io.atomic import atomic_write_text
+        from .atomic import atomic_write_text
 
         return atomic_write_text(Path(path), self.to_toml())
 

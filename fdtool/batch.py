@@ -206,7 +206,7 @@ def run_batch(
         ``out_dir`` cannot be created or written (read-only, full, permission denied).
     """
     from .executors import make_executor
-    from .io.atomic import sweep_stale
+    from .atomic import sweep_stale
     from .outputs import prepare_results_root
 
     settings = (settings or Settings()).validate()

@@ -7,7 +7,7 @@ is checked, after resolving symbolic links, to be a direct child of ``OUT``
 (:func:`flight_folder`).  Before any analysis the results root is created,
 checked writable and swept of what killed runs left (:func:`prepare_results_root`).
 The publication itself (lock, rename that cannot replace) is
-:func:`fdtool.io.atomic.atomic_directory`.
+:func:`fdtool.atomic.atomic_directory`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import unicodedata
 from pathlib import Path
 
 from .errors import OutputError
-from .io.atomic import STALE_AFTER_S, check_writable, sweep_stale
+from .atomic import STALE_AFTER_S, check_writable, sweep_stale
 
 #: the id of a flight whose name leaves nothing usable
 DEFAULT_FLIGHT_ID = "flight"
@@ -95,7 +95,7 @@ def prepare_results_root(out_root: str | Path, stale_after_s: float = STALE_AFTE
         The results root (``--out``).
     stale_after_s : float
         Age, s, above which an unlocked temporary folder is a leftover
-        (:func:`fdtool.io.atomic.sweep_stale`).
+        (:func:`fdtool.atomic.sweep_stale`).
 
     Returns
     -------

@@ -17,7 +17,7 @@ made-up result.  Progress and diagnostics go to the ``fdtool`` loggers (the CLI 
 them through a :mod:`logging` handler).
 
 Outputs of a flight go to ``OUT/<flight_id>/`` (or the exact folder ``dest``) through
-:func:`fdtool.io.atomic.atomic_directory`: they are written into a temporary folder
+:func:`fdtool.atomic.atomic_directory`: they are written into a temporary folder
 and moved into place only when complete, so an interrupted or failed run leaves
 nothing half-written.  Many flights: :func:`fdtool.batch.run_batch`.
 """
@@ -42,7 +42,7 @@ from .estimation import estimate
 from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
 from .flight import FlightData
 from .io import input_sha256, read
-from .io.atomic import FolderLock, atomic_directory, check_writable
+from .atomic import FolderLock, atomic_directory, check_writable
 from .kinematics import reconstruct
 from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
 from .maneuvers import detect_maneuvers, manual_segments

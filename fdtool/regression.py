@@ -42,7 +42,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import pandas as pd
 
 from .errors import ConfigError, FdtoolError, ReaderError
-from .io.atomic import atomic_write_text
+from .atomic import atomic_write_text
 from .version import __version__
 
 BASELINE_FORMAT = "fdtool-baseline"

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+
+from ..atomic import atomic_path
 
 _NOT_ANGLE = {"throttle"}
 
@@ -69,3 +72,14 @@ def plot_inputs(design: Any, ax: Any = None) -> Figure:
         ax_f.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def write_inputs_png(design: Any, path: str | Path, dpi: int = 110) -> Path:
+    """Draw :func:`plot_inputs` of ``design`` into the PNG ``path`` (written atomically) and close the figure."""
+    fig = plot_inputs(design)
+    try:
+        with atomic_path(Path(path)) as tmp:
+            fig.savefig(tmp, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    return Path(path)

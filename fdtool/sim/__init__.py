@@ -17,7 +17,7 @@ from typing import Any
 
 _EXPORTS = {
     "simulate_flight": "simulate", "SimResult": "simulate", "write_simulation": "simulate",
-    "reference_config": "models", "dimensional_derivatives": "models", "flight_condition": "models",
+    "reference_config": "models", "dimensional_derivatives": "dimensional", "flight_condition": "models",
     "aero_derivatives": "models", "build_state_space": "linear", "StateSpace": "linear",
     "trim": "nonlinear", "TrimResult": "nonlinear", "simulate_nonlinear": "nonlinear",
     "simulate_linear": "linear", "SurfaceFailure": "failures", "parse_failure_spec": "failures",

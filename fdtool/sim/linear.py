@@ -4,7 +4,7 @@ States (:data:`~fdtool.sim.models.STATES`) are perturbations from trim:
 α (rad), V (m/s), q (rad/s), θ (rad) — seed 000's longitudinal set — and
 β (rad), p, r (rad/s, body axes), φ, ψ (rad); inputs
 (:data:`~fdtool.sim.models.INPUTS`) δe,L, δe,R, δa, δr (rad) and throttle.  The
-coefficients are :func:`~fdtool.sim.models.dimensional_derivatives` (seed 000,
+coefficients are :func:`~fdtool.sim.dimensional.dimensional_derivatives` (seed 000,
 Table 4).  A config that gives a dimensional lateral model instead
 (``[sim.lateral_state_space]``, the B-747 of seed 003) uses it as printed; its
 longitudinal states then stay at trim.
@@ -29,12 +29,13 @@ from scipy.linalg import expm
 from ..aircraft import AircraftConfig
 from ..atmosphere import speed_of_sound
 from ..errors import ConfigError
+from ..kinematics.equations import dcm_body_to_ned
+from .dimensional import dimensional_derivatives
 from .models import (
     INPUTS,
     STATES,
     FlightCondition,
     aero_derivatives,
-    dimensional_derivatives,
     flight_condition,
     has_longitudinal_aero,
     state_space_lateral_from_config,
@@ -89,7 +90,7 @@ def from_coefficients(d: Mapping[str, float], condition: FlightCondition) -> tup
     Parameters
     ----------
     d : mapping
-        Output of :func:`~fdtool.sim.models.dimensional_derivatives`.
+        Output of :func:`~fdtool.sim.dimensional.dimensional_derivatives`.
     condition : FlightCondition
         For the kinematic rows φ̇ = p + r tan θ₀ and ψ̇ = r / cos θ₀.
     """
@@ -320,7 +321,7 @@ def simulate_linear(
         (specific force, air-relative velocity, NED velocity) are evaluated
         exactly on the linear states.
     """
-    from .nonlinear import _aero_body, _dcm_body_to_ned, _density, airframe, thrust
+    from .nonlinear import _aero_body, _density, airframe, thrust
     from .nonlinear import trim as _trim
 
     lon = has_longitudinal_aero(ac)
@@ -378,7 +379,10 @@ def simulate_linear(
     ned = np.empty((t_out.size, 3))
     wind_ned = np.empty((t_out.size, 3))
     for j in range(t_out.size):
-        R = _dcm_body_to_ned(out["phi"][j], out["theta"][j], out["psi"][j])
+        # the frame kernel of the data-compatibility check, sample by sample: scalar sines are the
+        # C library's, so the logged flights stay bit-identical (numpy's vectorised ones differ in the
+        # last bit)
+        R = dcm_body_to_ned(float(out["phi"][j]), float(out["theta"][j]), float(out["psi"][j]))
         ned[j] = R @ np.array([ui[j], vi[j], wi[j]])
         wind_ned[j] = R @ gust_o[j, :3]
     out["vn"], out["ve"], out["vd"] = ned[:, 0], ned[:, 1], ned[:, 2]

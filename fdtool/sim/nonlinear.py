@@ -36,6 +36,7 @@ import numpy as np
 from ..aircraft import AircraftConfig
 from ..atmosphere import density, speed_of_sound
 from ..errors import ConfigError
+from ..kinematics.equations import dcm_body_to_ned
 from .models import (
     FlightCondition,
     TrimPoint,
@@ -223,7 +224,7 @@ def evaluate(
     phidot = p + tth * (q * sphi + r * cphi)
     thdot = q * cphi - r * sphi
     psidot = (q * sphi + r * cphi) / cth
-    R = _dcm_body_to_ned(phi, th, psi)
+    R = dcm_body_to_ned(phi, th, psi)
     ned = R @ np.array([u, v, w])
     xdot = np.array([udot, vdot, wdot, pdot, qdot, rdot, phidot, thdot, psidot, ned[0], ned[1], ned[2]])
     qbar = 0.5 * rho * V * V
@@ -233,18 +234,6 @@ def evaluate(
         "ua": ua, "va": va, "wa": wa, "vn": float(ned[0]), "ve": float(ned[1]), "vd": float(ned[2]),
     }
     return _Eval(xdot, aux)
-
-
-def _dcm_body_to_ned(phi: float, th: float, psi: float) -> np.ndarray:
-    """Direction cosine matrix from body to NED axes (3-2-1 Euler angles)."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(th), math.sin(th)
-    cp, sp = math.cos(psi), math.sin(psi)
-    return np.array([
-        [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-        [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-        [-st, sf * ct, cf * ct],
-    ])
 
 
 @dataclass(frozen=True)
@@ -488,5 +477,5 @@ def _record(out: dict[str, np.ndarray], j: int, x: np.ndarray, ev: _Eval, af: Ai
     out["mach"][j] = aux["V"] / float(speed_of_sound(aux["h"]))
     out["thrust"][j] = aux["thrust"]
     if "wind_n" in out:
-        wn = _dcm_body_to_ned(x[6], x[7], x[8]) @ np.asarray(wb)
+        wn = dcm_body_to_ned(x[6], x[7], x[8]) @ np.asarray(wb)
         out["wind_n"][j], out["wind_e"][j], out["wind_d"][j] = wn

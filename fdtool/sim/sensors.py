@@ -31,6 +31,7 @@ import numpy as np
 
 from ..aircraft import AircraftConfig
 from ..channels import CANONICAL
+from ..kinematics import equations as kin
 from ..errors import ConfigError, MappingError
 from ..flight import Channel, FlightData, ProcessingStep, interpolate
 
@@ -146,18 +147,15 @@ class SensorSpec:
         }
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.cross(a, b, axis=1)
-
-
 def vane_angles(
     V: np.ndarray, alpha: np.ndarray, beta: np.ndarray, omega: np.ndarray, r_m: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Airspeed, angle of attack and sideslip sensed at a point away from the CG.
 
-    The air-relative velocity at the point is ``V_s = V_cg + ω × r`` with
-    ``V_cg = V (cos α cos β, sin β, sin α cos β)``; to first order this gives
-    ``α_s ≈ α + (p y − q x) / V`` and ``β_s ≈ β + (r x − p z) / V``.
+    The lever-arm kernel of the data-compatibility check
+    (:func:`fdtool.kinematics.equations.vane_angles`), with pitot and vanes at one point:
+    ``V_s = V_cg + ω × r``; to first order ``α_s ≈ α + (p y − q x) / V`` and
+    ``β_s ≈ β + (r x − p z) / V``.
 
     Parameters
     ----------
@@ -173,19 +171,16 @@ def vane_angles(
     (V_s, alpha_s, beta_s) : tuple of numpy.ndarray
         m/s, rad, rad.
     """
-    vb = np.column_stack([V * np.cos(alpha) * np.cos(beta), V * np.sin(beta), V * np.sin(alpha) * np.cos(beta)])
-    vs = vb + _cross(omega, np.broadcast_to(np.asarray(r_m, dtype=np.float64), vb.shape))
-    Vs = np.linalg.norm(vs, axis=1)
-    alpha_s = np.arctan2(vs[:, 2], vs[:, 0])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        beta_s = np.arcsin(np.clip(np.where(Vs > 0, vs[:, 1] / Vs, 0.0), -1.0, 1.0))
+    r = np.asarray(r_m, dtype=np.float64)
+    Vs, alpha_s, beta_s = kin.vane_angles(kin.body_velocity(V, alpha, beta), np.asarray(omega).T, r, r, r)
     return Vs, alpha_s, beta_s
 
 
 def accelerometer_at(a_cg: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray, r_m: np.ndarray) -> np.ndarray:
     """Specific force sensed by an accelerometer at ``r_m`` from the CG.
 
-    ``a_s = a_cg + ω̇ × r + ω × (ω × r)`` (rigid body).
+    ``a_s = a_cg + ω̇ × r + ω × (ω × r)`` (rigid body), by the kernel of the
+    data-compatibility check (:func:`fdtool.kinematics.equations.accel_at_sensor`).
 
     Parameters
     ----------
@@ -201,8 +196,8 @@ def accelerometer_at(a_cg: np.ndarray, omega: np.ndarray, omega_dot: np.ndarray,
     numpy.ndarray
         ``(n, 3)`` specific force at the sensor, m/s².
     """
-    r = np.broadcast_to(np.asarray(r_m, dtype=np.float64), a_cg.shape)
-    return a_cg + _cross(omega_dot, r) + _cross(omega, _cross(omega, r))
+    return kin.accel_at_sensor(np.asarray(a_cg).T, np.asarray(omega).T, np.asarray(omega_dot).T,
+                               np.asarray(r_m, dtype=np.float64)).T
 
 
 def gauss_markov(n: int, dt: float, sigma: float, tau_s: float, rng: np.random.Generator) -> np.ndarray:

@@ -26,11 +26,11 @@ from ..errors import ConfigError
 from ..flight import Channel, FlightData, ProcessingStep
 from ..version import __version__
 from .failures import SurfaceFailure, apply_to_controls, failed_derivatives, parse_failure_spec, split_required
+from .dimensional import dimensional_derivatives
 from .models import (
     INPUTS,
     aero_derivatives,
     body_axis_derivatives,
-    dimensional_derivatives,
     flight_condition,
     has_longitudinal_aero,
     lateral_nondimensional_from_state_space,
@@ -377,7 +377,7 @@ def write_simulation(result: SimResult, path: str | Path, format: str | None = N
     import json
 
     from ..io import write
-    from ..io.atomic import atomic_write_text
+    from ..atomic import atomic_write_text
 
     p = Path(path)
     truth_path = _truth_path(p, overwrite)

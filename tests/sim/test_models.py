@@ -9,9 +9,9 @@ import pytest
 
 from fdtool.aircraft import AircraftConfig
 from fdtool.errors import ConfigError
+from fdtool.sim.dimensional import dimensional_derivatives
 from fdtool.sim.models import (
     aero_derivatives,
-    dimensional_derivatives,
     flight_condition,
     lateral_nondimensional_from_state_space,
     reference_config,

@@ -107,7 +107,7 @@ class InputDesign:
         ConfigError
             When an output exists and ``overwrite`` is false.
         """
-        from ...io.atomic import atomic_path, atomic_write_text
+        from ...atomic import atomic_write_text
 
         csv_path = Path(path)
         png_path = csv_path.with_suffix(".png") if plot else None
@@ -117,16 +117,9 @@ class InputDesign:
             if p is not None and p.is_dir():
                 raise ConfigError(f"output path is a directory: {p}")
         if png_path is not None:
-            from ...plotting.inputs import plot_inputs
+            from ...plotting.inputs import write_inputs_png
 
-            fig = plot_inputs(self)
-            try:
-                with atomic_path(png_path) as tmp:
-                    fig.savefig(tmp, format="png", dpi=110)
-            finally:
-                import matplotlib.pyplot as plt
-
-                plt.close(fig)
+            write_inputs_png(self, png_path)
         atomic_write_text(csv_path, self.to_csv_text())
         return csv_path, png_path
 
