@@ -26,7 +26,7 @@ AXES: tuple[str, ...] = ("longitudinal", "lateral")
 #: on the healthy side), rad
 AXIS_CONTROLS: dict[str, tuple[str, ...]] = {
     "longitudinal": ("de", "de_left", "de_right"),
-    "lateral": ("da", "dr", "da_left", "da_right"),
+    "lateral": ("da", "dr", "da_left", "da_right", "dstab"),
 }
 #: every control channel an analysis can use; at least one must be mapped
 CONTROLS: tuple[str, ...] = AXIS_CONTROLS["longitudinal"] + AXIS_CONTROLS["lateral"]
@@ -57,6 +57,20 @@ REQUIRED_CHANNELS: tuple[str, ...] = ("p", "q", "r", "ax", "ay", "az", "V", "alp
 COLLINEAR_R = 0.9
 #: R² below which a fit is reported as poor
 POOR_R2 = 0.5
+
+#: SI unit of the states, inputs and outputs of the dynamic models (accommodation, plots)
+QUANTITY_UNITS: dict[str, str] = {
+    "v": "m/s", "u": "m/s", "V": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "phi": "rad", "theta": "rad", "psi": "rad", "alpha": "rad", "beta": "rad", "gamma": "rad",
+    "da": "rad", "dr": "rad", "de": "rad", "de_left": "rad", "de_right": "rad", "dstab": "rad",
+    "da_left": "rad", "da_right": "rad", "df": "rad", "throttle": "1", "thrust": "N", "thrust_diff": "N",
+}
+
+
+def unit_of(name: str) -> str:
+    """SI unit of a state, input or output name (:data:`QUANTITY_UNITS`; "" when the vocabulary does not know it)."""
+    return QUANTITY_UNITS.get(name, "")
+
 
 #: input types a maneuver is recognised as; ``"manual"`` for ranges the user gave
 KINDS: tuple[str, ...] = ("doublet", "3-2-1-1", "multisine", "sweep", "pulse", "other", "manual")
@@ -212,5 +226,5 @@ def as_segment(x: Any) -> Segment:
 
 
 __all__ = ["AXES", "AXIS_ATTITUDE", "AXIS_COEFFICIENTS", "AXIS_CONTROLS", "AXIS_RATES", "AXIS_REGRESSORS",
-           "AXIS_RESPONSES", "COLLINEAR_R", "CONTROLS", "DEFAULT_MODELS", "KINDS", "POOR_R2", "RATED_MODELS",
-           "RATINGS", "REQUIRED_CHANNELS", "Segment", "as_segment"]
+           "AXIS_RESPONSES", "COLLINEAR_R", "CONTROLS", "DEFAULT_MODELS", "KINDS", "POOR_R2", "QUANTITY_UNITS",
+           "RATED_MODELS", "RATINGS", "REQUIRED_CHANNELS", "Segment", "as_segment", "unit_of"]

@@ -18,7 +18,7 @@ from ..errors import EstimationError
 from ..flight import FlightData
 from ..settings import EstimationSettings
 from .api import fd_output
-from .coefficients import segment_coefficients
+from .coefficients import preprocessing_options, segment_coefficients
 from .models import regressor_signal, resolve_models
 from .recursive import EstimateHistory, recursive_fd
 from .results import EstimationResult
@@ -72,7 +72,7 @@ def estimate_history(flight: FlightData, aircraft: AircraftConfig, result: Estim
     if not result.has_history:
         raise EstimationError(f"{result.model} ({result.method}): no frequency-domain fit to follow")
     spec = resolve_models((result.model,), aircraft.extra)[0]
-    data = segment_coefficients(flight, aircraft, [history_span(result)], es.smoothing)[0]
+    data = segment_coefficients(flight, aircraft, [history_span(result)], **preprocessing_options(es))[0]
     X = np.column_stack([regressor_signal(spec, g, data) for g in result.regressors])
     y, ydot = fd_output(spec, data)
     freqs = np.arange(es.freq_min_hz, es.freq_max_hz + 0.5 * es.freq_step_hz, es.freq_step_hz)

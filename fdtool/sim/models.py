@@ -67,6 +67,9 @@ SUPPORTED_DERIVATIVES = tuple(
 #: state and input order of the full linear model (see :mod:`fdtool.sim.linear`)
 STATES = ("alpha", "V", "q", "theta", "beta", "p", "r", "phi", "psi")
 INPUTS = ("de_left", "de_right", "da", "dr", "throttle")
+#: lateral controls beyond da and dr that a dimensional lateral model may carry (seed 003's
+#: differential stabilizer); :func:`dimensional_derivatives` converts their CY/Cl/Cn when given
+EXTRA_LATERAL_CONTROLS = ("dstab",)
 
 
 def reference_config(name: "str | Path | AircraftConfig") -> AircraftConfig:
