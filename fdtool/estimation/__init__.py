@@ -12,7 +12,8 @@ from .api import compare_methods, estimate, fit_equation_error, fit_frequency
 from .coefficients import CoefficientData, compute_coefficients, segment_coefficients
 from .models import BUILTIN_MODELS, DEFAULT_MODELS, ModelSpec, parse_model, resolve_models
 from .ols import OLSFit, ols, stack_segments
-from .results import DerivativeTable, EstimationResult, results_frame
+from .covariance import Covariance, apply_policy, t_quantile
+from .results import DerivativeTable, EstimationResult, compat_table, results_frame
 from .stepwise import StepwiseResult, stepwise
 
 __all__ = [
@@ -20,5 +21,5 @@ __all__ = [
     "CoefficientData", "compute_coefficients", "segment_coefficients",
     "ModelSpec", "BUILTIN_MODELS", "DEFAULT_MODELS", "parse_model", "resolve_models",
     "OLSFit", "ols", "stack_segments", "StepwiseResult", "stepwise",
-    "DerivativeTable", "EstimationResult", "results_frame",
+    "DerivativeTable", "EstimationResult", "compat_table", "results_frame", "Covariance", "apply_policy", "t_quantile",
 ]

@@ -154,6 +154,27 @@ class DerivativeTable:
         d = np.where(d > 0, d, 1.0)
         return self.cov / np.outer(d, d)
 
+    @classmethod
+    def from_frame(cls, frame: pd.DataFrame, *, confidence: float = 0.95, method: str = "", cov_type: str = "colored",
+                   model: str = "", dof: int = 0) -> "DerivativeTable":
+        """A table from a frame with ``parameter, value, stderr`` (and optionally ``stderr_conventional``,
+        ``unit``) columns; the covariance is diagonal (the frame holds no correlations).
+
+        Parameters
+        ----------
+        frame : pandas.DataFrame
+            One row per parameter (values and standard errors in the parameters' units).
+        confidence, method, cov_type, model : optional
+            As the attributes.
+        dof : int
+            Degrees of freedom of the intervals (0: normal quantiles).
+        """
+        se = frame["stderr"].to_numpy(dtype=float)
+        conv = frame["stderr_conventional"].to_numpy(dtype=float) if "stderr_conventional" in frame else se
+        units = tuple(str(u) for u in frame["unit"]) if "unit" in frame else ()
+        return cls(tuple(str(n) for n in frame["parameter"]), frame["value"].to_numpy(dtype=float), se, conv,
+                   np.diag(se ** 2), int(dof), float(confidence), method, cov_type, units, model)
+
     def to_frame(self) -> pd.DataFrame:
         """One row per parameter with the columns of :data:`TABLE_COLUMNS`."""
         ci = self.conf_int() if len(self) else np.zeros((0, 2))
@@ -315,6 +336,26 @@ class EstimationResult:
             "warnings": list(self.warnings),
             "steps": [dict(s) for s in self.steps],
         }
+
+
+def compat_table(compat: Any) -> DerivativeTable:
+    """The instrument errors of a data-compatibility result as a :class:`DerivativeTable`.
+
+    The adapter that lets reports, baselines and comparisons treat
+    :attr:`fdtool.kinematics.CompatibilityResult.table` (a DataFrame) like every other
+    table: ``method = "compat"``, the result's confidence and covariance type
+    (``info``), normal quantiles (``dof = 0``: the output-error fit has many samples
+    and its intervals are z intervals), a diagonal covariance, undetermined parameters
+    as NaN.
+
+    Parameters
+    ----------
+    compat : CompatibilityResult
+        From :func:`fdtool.kinematics.reconstruct`.
+    """
+    info = getattr(compat, "info", {}) or {}
+    return DerivativeTable.from_frame(compat.table, confidence=float(info.get("confidence", 0.95)), method="compat",
+                                      cov_type=str(info.get("cov_type", "colored")), model="compat", dof=0)
 
 
 def results_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
