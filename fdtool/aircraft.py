@@ -50,8 +50,6 @@ from ._toml import dumps_toml, load_toml
 from .channels import ChannelMap
 from .errors import ConfigError
 
-_KNOWN_SENSORS = ("alpha_vane", "beta_vane", "accelerometer", "gyro", "pitot", "gps", "imu")
-
 
 @dataclass(frozen=True)
 class Sensor:

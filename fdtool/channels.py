@@ -280,14 +280,6 @@ def canonical_unit(name: str) -> str:
         raise MappingError(f"{name!r} is not a canonical channel") from None
 
 
-def _group_components(name: str) -> tuple[str, ...]:
-    if name == "quaternion":
-        return ("phi", "theta", "psi")
-    if name in VECTOR_GROUPS:
-        return VECTOR_GROUPS[name][0]
-    return (name,)
-
-
 def _convert(spec: ChannelSpec, raw: np.ndarray, default_unit: str) -> np.ndarray:
     unit = spec.unit if spec.unit else default_unit
     u = parse_unit(unit)

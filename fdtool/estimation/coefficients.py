@@ -35,9 +35,6 @@ from ..aircraft import AircraftConfig
 from ..errors import ConfigError, DataQualityWarning, EstimationError
 from ..flight import FlightData
 
-#: coefficient -> unit
-COEFFICIENTS = ("CX", "CY", "CZ", "CL", "CD", "Cl", "Cm", "Cn")
-
 #: channels that pass from the flight to the coefficient data unchanged when present
 PASS_THROUGH = ("alpha", "beta", "V", "p", "q", "r", "phi", "theta", "psi", "u", "v", "w",
                 "de", "da", "dr", "de_left", "de_right", "da_left", "da_right", "df", "dstab", "throttle",

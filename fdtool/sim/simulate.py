@@ -101,10 +101,6 @@ def _noise_spec(noise: Any) -> Any:
     raise ConfigError(f"noise must be a level (0..1) or a SensorSpec, got {type(noise).__name__}")
 
 
-def _json_float(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
 def simulate_flight(
     aircraft: AircraftConfig | str | Path,
     inputs: Any,
@@ -384,8 +380,6 @@ def simulate_flight(
                 entry["dimensional_post_seed000"] = dimensional_derivatives(
                     ac, aero=entry["derivatives_post"], convention="seed000")
     return SimResult(measured, jsonable(truth), true_flight)
-
-
 
 
 def _mass_after(ac: AircraftConfig, drops: Sequence[Any]) -> AircraftConfig:
