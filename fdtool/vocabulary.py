@@ -222,6 +222,8 @@ def as_segment(x: Any) -> Segment:
         raise ValueError(f"segment {x!r} is not a (t_start, t_end) pair") from None
     if not (math.isfinite(a) and math.isfinite(b)):
         raise ValueError(f"segment {a:g}:{b:g} s must have finite times")
+    if not b > a:
+        raise ValueError(f"segment {a:g}:{b:g} s is empty (end must be after start)")
     return Segment.from_range(a, b)
 
 

@@ -26,9 +26,8 @@ from ..aircraft import AircraftConfig
 from ..errors import ConfigError, DataQualityWarning, EstimationError, IdentifiabilityWarning
 from ..flight import FlightData
 from ..settings import EstimationSettings
-from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2
-from .coefficients import (CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients,
-                           segment_range)
+from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2, Segment, as_segment
+from .coefficients import CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients
 from .covariance import COV_TYPES, apply_policy
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
@@ -68,23 +67,29 @@ def excited_axes(data: CoefficientData) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _segment_axes(seg: Any, data: CoefficientData) -> tuple[str, ...]:
-    ax = getattr(seg, "axis", None)
-    kind = getattr(seg, "kind", None)
-    if ax in ("longitudinal", "lateral") and kind != "manual":
-        return (ax,)
+def _segment_axes(seg: Segment, data: CoefficientData) -> tuple[str, ...]:
+    """A detected maneuver's axis; the axes a manual range's data excite (:func:`excited_axes`)."""
+    if seg.axis in AXES and seg.detected:
+        return (seg.axis,)
     return excited_axes(data)
 
 
-def _is_detected(seg: Any) -> bool:
-    """Whether a segment came from maneuver detection (its estimation window may grow).
+def as_segments(segments: Sequence[Any]) -> list[Segment]:
+    """The segments handed to the estimator as :class:`~fdtool.vocabulary.Segment` s (the one conversion,
+    :func:`fdtool.vocabulary.as_segment`, at this edge).
 
-    Detected :class:`~fdtool.maneuvers.Segment` objects (or their ``to_dict`` mappings)
-    carry a ``kind`` other than ``"manual"``; ranges the user gave are ``kind="manual"``
-    Segments (:func:`fdtool.maneuvers.manual_segments`) or plain ``(t_start, t_end)`` pairs.
+    Raises
+    ------
+    EstimationError
+        A segment that is not a time range, or an empty one.
     """
-    kind = seg.get("kind") if isinstance(seg, dict) else getattr(seg, "kind", None)
-    return kind is not None and kind != "manual"
+    out = []
+    for s in segments:
+        try:
+            out.append(as_segment(s))
+        except (ValueError, TypeError, KeyError) as e:
+            raise EstimationError(f"segment {s!r}: {e}" if "segment" not in str(e) else str(e)) from None
+    return out
 
 
 def estimation_ranges(flight: FlightData, segments: Sequence[Any],
@@ -99,11 +104,12 @@ def estimation_ranges(flight: FlightData, segments: Sequence[Any],
     from ..maneuvers.windows import estimation_windows
 
     settings = settings or EstimationSettings()
-    ranges = [segment_range(s) for s in segments]
+    segs = as_segments(segments)
+    ranges = [s.range for s in segs]
     if settings.free_response_s <= 0 or not ranges:
         return ranges
     t_end = float(flight.t_end)
-    return estimation_windows(ranges, settings.free_response_s, t_end, extend=[_is_detected(s) for s in segments])
+    return estimation_windows(ranges, settings.free_response_s, t_end, extend=[s.detected for s in segs])
 
 
 def _bias_names(spec: ModelSpec, k: int) -> list[str]:
@@ -395,7 +401,7 @@ def estimate(
     """
     settings = settings or EstimationSettings()
     check_settings(settings)
-    segments = list(segments)
+    segments = as_segments(segments)
     if not segments:
         raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
                               "find some")
