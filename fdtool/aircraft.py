@@ -50,8 +50,6 @@ from ._toml import dumps_toml, load_toml
 from .channels import ChannelMap
 from .errors import ConfigError
 
-_KNOWN_SENSORS = ("alpha_vane", "beta_vane", "accelerometer", "gyro", "pitot", "gps", "imu")
-
 
 @dataclass(frozen=True)
 class Sensor:
@@ -280,7 +278,7 @@ class AircraftConfig:
 
     def write_toml(self, path: str | Path) -> Path:
         """Write the config to ``path`` (atomically) and return the path."""
-        from .io.atomic import atomic_write_text
+        from .atomic import atomic_write_text
 
         return atomic_write_text(Path(path), self.to_toml())
 

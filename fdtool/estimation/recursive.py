@@ -28,9 +28,10 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from ..dsp.fourier import _discrete_sum, _end_correction_name, assemble_transform
+from ..dsp.fourier import discrete_sum, end_correction_name, assemble_transform
 from ..errors import ConfigError, EstimationError
-from .frequency import _SegmentFT, _build_result, _check_common, _solve, _zoh_mask, input_zoh_mask, state_row_problem
+from .frequency import (_SegmentFT, _build_result, _check_common, _solve, _zoh_mask, fd_policy, input_zoh_mask,
+                        state_row_problem)
 from .results import EstimationResult
 
 __all__ = ["EstimateHistory", "recursive_fd", "recursive_state_space_row"]
@@ -144,7 +145,7 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
     f = _check_common(freqs_hz, dt, names, p, boundary, cov_type, confidence)
     if not (isinstance(update_every, (int, np.integer)) and update_every >= 1):
         raise ConfigError(f"recursive_fd: update_every must be a positive number of samples, got {update_every!r}")
-    corr = _end_correction_name(end_correction)
+    corr = end_correction_name(end_correction)
     zoh_mask = _zoh_mask(zoh, p)
     zoh_idx = np.flatnonzero(zoh_mask) if zoh_mask is not None else np.zeros(0, dtype=int)
     theta = 2 * np.pi * f * dt
@@ -165,7 +166,7 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
         block = data[done:n]
         # Seed 000 eq. 13, a block of samples at a time.
         # chirp-z (direct where the grid is not uniform): blocks of equal length share one plan
-        S += _discrete_sum(block, theta, "chirpz") * np.exp(-1j * theta * done)[:, None]
+        S += discrete_sum(block, theta, "chirpz") * np.exp(-1j * theta * done)[:, None]
         sums += block.sum(axis=0)
         done = n
         head, tail = data[:4], data[n - 1::-1][:4]
@@ -197,10 +198,11 @@ def recursive_fd(X: np.ndarray, y: np.ndarray, dt: float, freqs_hz: np.ndarray |
             ses_c.append(np.full(p, np.nan))
             last_sol = None
             continue
-        cov = sol["cov_col"] if cov_type == "colored" else sol["cov_conv"]
+        # each update's ±σ under the covariance policy of the batch estimates
+        pol = fd_policy(sol, p, cov_type)
         vals.append(sol["theta"][:p])
-        ses.append(np.sqrt(np.clip(np.diag(cov)[:p], 0, None)))
-        ses_c.append(np.sqrt(np.clip(np.diag(sol["cov_conv"])[:p], 0, None)))
+        ses.append(pol.stderr)
+        ses_c.append(pol.stderr_conventional)
         last_sol = sol
     if last_sol is None:
         raise EstimationError(f"recursive_fd: the {model or 'model'} regression could not be solved on the whole "

@@ -18,7 +18,8 @@ from ..version import __version__
 from .tables import MAX_BIAS_ROWS
 
 
-def _env():  # -> jinja2.Environment
+def jinja_environment():  # -> jinja2.Environment
+    """The Jinja2 environment of fdtool's report templates (autoescaping, strict undefined, the number filters)."""
     import jinja2
 
     env = jinja2.Environment(
@@ -169,9 +170,9 @@ def figures_by_section(figures: Sequence[Any]) -> dict[str, list[Any]]:
 
 def render_flight_report(context: Mapping[str, Any]) -> str:
     """``report.html`` text from :func:`flight_report_context`."""
-    return _env().get_template("report.html").render(**context)
+    return jinja_environment().get_template("report.html").render(**context)
 
 
 def render_campaign(context: Mapping[str, Any]) -> str:
     """``campaign.html`` text (see :func:`fdtool.report.campaign.write_campaign`)."""
-    return _env().get_template("campaign.html").render(**context)
+    return jinja_environment().get_template("campaign.html").render(**context)
