@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import ConfigError
+from .options import aircraft_option, no_figures_option, out_option, overwrite_option
 
 
 def parse_amplitudes(text: str | None) -> dict[str, float]:
@@ -45,8 +46,7 @@ def parse_amplitudes(text: str | None) -> dict[str, float]:
 
 @click.command("plan")
 @click.argument("results", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("--aircraft", "aircraft", default=None, type=click.Path(dir_okay=False, path_type=Path),
-              help="Aircraft config (default: the one in configs/ the flight was identified with).")
+@aircraft_option(required=False, help="Aircraft config (default: the one in configs/ the flight was identified with).")
 @click.option("--target", "target", default=None,
               help="Derivatives to improve, comma-separated (Cn_r,CY_beta); default: every one missing the goal.")
 @click.option("--sigma-goal", default="10%", show_default=True,
@@ -64,23 +64,22 @@ def parse_amplitudes(text: str | None) -> dict[str, float]:
 @click.option("--realizations", type=click.IntRange(min=0), default=2, show_default=True,
               help="Noise draws of the simulated analysis (0: the flights' own coloured-residual ratios).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of those draws.")
-@click.option("-o", "--output", "output", required=True, type=click.Path(path_type=Path),
-              help="Folder to write (new): plan.csv, maneuver.csv, reference.csv, plan.md, plan.html, plan.json.")
-@click.option("--no-figures", is_flag=True, help="No figures (faster).")
-@click.option("--overwrite", is_flag=True, help="Replace an existing output folder.")
-def plan_cmd(results: tuple[Path, ...], aircraft: Path | None, target: str | None, sigma_goal: str,
+@out_option("Folder to write (new): plan.csv, maneuver.csv, reference.csv, plan.md, plan.html, plan.json.")
+@no_figures_option
+@overwrite_option
+def plan_cmd(results: tuple[Path, ...], aircraft: str | None, target: str | None, sigma_goal: str,
              max_duration: float, criterion: str, amplitude: str | None, fmax: float | None, estimates: str,
-             realizations: int, seed: int, output: Path, no_figures: bool, overwrite: bool) -> None:
+             realizations: int, seed: int, out: str, no_figures: bool, overwrite: bool) -> None:
     """Design the maneuvers to fly next from RESULTS (fdtool identify result folders of the flights flown)."""
     from ..planning import PlanSettings
     from ..planning.report import plan_to_folder
 
     settings = PlanSettings(amplitudes=parse_amplitudes(amplitude), f_max_hz=fmax, realizations=realizations,
                             seed=seed)
-    p, _ = plan_to_folder(output, list(results), overwrite=overwrite, figures=not no_figures, aircraft=aircraft,
+    p, _ = plan_to_folder(out, list(results), overwrite=overwrite, figures=not no_figures, aircraft=aircraft,
                           targets=target, sigma_goal=sigma_goal, max_duration_s=max_duration, criterion=criterion,
                           settings=settings, estimates=estimates)
     for w in p.warnings:
         click.echo(f"fdtool: warning: {w}", err=True)
     click.echo(p.summary().split("\nwarning: ")[0])
-    click.echo(f"wrote {output / 'plan.csv'}, maneuver.csv, reference.csv, plan.md, plan.html, plan.json")
+    click.echo(f"wrote {Path(out) / 'plan.csv'}, maneuver.csv, reference.csv, plan.md, plan.html, plan.json")

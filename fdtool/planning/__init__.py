@@ -12,8 +12,9 @@ plan as ``fdtool design-input`` CSV files and a one-page summary.  See
 Modules, one job each: :mod:`.information` (pure kernels: regressor responses,
 information matrices, D/A criteria), :mod:`.optimal` (the frequency-domain design),
 :mod:`.maneuvers` (flyable candidate records), :mod:`.current` (the results
-flown), :mod:`.dynamics` (the identified model as a simulator), :mod:`.colour`
-(coloured-residual correction by simulated analysis), :mod:`.settings`,
+flown), :mod:`.dynamics` (the identified model as a simulator), :mod:`.rehearsal`
+(the best candidates flown in the simulator and identified with the flights flown,
+which measures the coloured-residual correction and the ratings), :mod:`.settings`,
 :mod:`.result`, :mod:`.planner` (:func:`plan`) and :mod:`.report` (files).
 """
 

@@ -314,7 +314,7 @@ def resolve_aircraft(aircraft: Any, current: CurrentModel) -> Any:
     want = {str(o.get("aircraft_sha256", "")) for o in current.outcomes if o.get("aircraft_sha256")}
     named = sorted({str(o.get("aircraft", "")) for o in current.outcomes if o.get("aircraft")})
     if want:
-        from ..pipeline import aircraft_hash
+        from ..outcome import aircraft_hash
 
         for folder in (CONFIG_DIR, Path.cwd() / "configs"):
             if not folder.is_dir():

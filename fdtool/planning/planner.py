@@ -15,9 +15,11 @@ Steps (docs/planning.md has the reasoning and the measured accuracy):
 4. predict each candidate's information in the time domain (the identified model
    driven by the candidate, from trim; its regressors less their window means):
    ``J = J₀ + K⁻¹ X̃ᵀX̃ K⁻¹ / s²`` per model;
-5. correct the best few for coloured residuals by a simulated analysis
-   (:mod:`fdtool.planning.colour`), choose the best by the criterion, and find how
-   many repeats reach the σ goal.
+5. rehearse the best few (:mod:`fdtool.planning.rehearsal`: flown in fdtool's
+   simulator on the identified model with the flights' sensor noise, detected, rated
+   and fitted together with the flights flown, which measures the coloured-residual
+   correction), choose the best by the criterion, and find how many repeats reach
+   the σ goal.
 """
 
 from __future__ import annotations

@@ -152,7 +152,7 @@ def flown_data(current: CurrentModel, aircraft: Any, settings: Any = None) -> tu
     (FlownData or None, reason)
         None, with the reason, when a flight's data cannot be had.
     """
-    from .. import identify
+    from ..pipeline import identify
     from ..settings import Settings
 
     flights, notes = [], []
@@ -293,7 +293,7 @@ def simulated_analysis(design: Any, models: Sequence[FittedModel], signals: np.n
 def _analyse(new: Any, flown: FlownData, aircraft: Any, models: Sequence[FittedModel], estimation: Any,
              maneuver_settings: Any) -> AnalysedDraw:
     """Detect and rate the new flight's maneuvers, and fit every model on the flown and the new ranges."""
-    from .. import detect_maneuvers
+    from ..maneuvers import detect_maneuvers
     from ..estimation import estimate
     from ..settings import EstimationSettings
 

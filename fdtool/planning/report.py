@@ -19,12 +19,12 @@ and its own template, ``plan.html``.
 from __future__ import annotations
 
 import base64
-import io
 import math
 from pathlib import Path
 from typing import Any, Mapping
 
 from .._json import dumps_json
+from ..report.html import jinja_environment
 from ..version import __version__
 from .result import Plan
 
@@ -145,22 +145,6 @@ def plan_markdown(plan: Plan) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _png(fig: Any, dpi: int) -> bytes:
-    buf = io.BytesIO()
-    # no metadata: the same plan gives the same bytes
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()
-
-
-def _env() -> Any:
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("fdtool.report", "templates"),
-                             autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True)
-    return env
-
-
 def plan_html(plan: Plan, figures: Mapping[str, bytes] | None = None) -> str:
     """``plan.html``: the summary with the figures (``name -> PNG bytes``) embedded."""
     figs = [{"title": t, "caption": c, "data": base64.b64encode(figures[n]).decode("ascii")}
@@ -173,7 +157,7 @@ def plan_html(plan: Plan, figures: Mapping[str, bytes] | None = None) -> str:
     ctx = {"title": f"Plan: {', '.join(plan.targets)}", "fdtool_version": __version__, "plan": plan,
            "facts": summary_facts(plan), "rows": prediction_rows(plan), "candidates": candidate_rows(plan),
            "figures": figs}
-    return _env().get_template("plan.html").render(**ctx)
+    return jinja_environment().get_template("plan.html").render(**ctx)
 
 
 def write_plan(plan: Plan, out_dir: str | Path, overwrite: bool = False, figures: bool = True,
@@ -203,7 +187,7 @@ def write_plan(plan: Plan, out_dir: str | Path, overwrite: bool = False, figures
         ``out_dir`` exists and ``overwrite`` is false (nothing is written).
     """
     from ..errors import OutputExistsError
-    from ..io.atomic import atomic_directory, atomic_write_bytes, atomic_write_text
+    from ..atomic import atomic_directory, atomic_write_bytes, atomic_write_text
 
     dest = Path(out_dir)
     if dest.exists() and not overwrite:
@@ -212,18 +196,9 @@ def write_plan(plan: Plan, out_dir: str | Path, overwrite: bool = False, figures
         raise OutputExistsError(f"{dest} is a file, not a folder")
     pngs: dict[str, bytes] = {}
     if figures:
-        from ..plotting.planning import plot_sigma
+        from ..plotting.planning import plan_pngs
 
-        pngs["sigma"] = _png(plot_sigma(plan), dpi)
-        import matplotlib.pyplot as plt
-
-        from ..plotting.inputs import plot_inputs
-
-        fig = plot_inputs(plan.maneuver.input_design())
-        try:
-            pngs["maneuver"] = _png(fig, dpi)
-        finally:
-            plt.close(fig)
+        pngs = plan_pngs(plan, dpi)
     written: list[Path] = []
     with atomic_directory(dest, overwrite=overwrite) as tmp:
         atomic_write_text(tmp / "plan.json", dumps_json(plan.to_dict()))

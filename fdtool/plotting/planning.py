@@ -7,6 +7,7 @@ drawn.
 
 from __future__ import annotations
 
+import io
 import math
 from typing import Any
 
@@ -65,3 +66,33 @@ def plot_sigma(plan: Any, ax: Any = None, targets_only: bool = False) -> Figure:
     ax.set_title(f"{plan.criterion}-optimal plan for {', '.join(plan.targets)} (* targets)", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _png(fig: Figure, dpi: int) -> bytes:
+    buf = io.BytesIO()
+    # no metadata: the same plan gives the same bytes
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    return buf.getvalue()
+
+
+def plan_pngs(plan: Any, dpi: int = 100) -> dict[str, bytes]:
+    """The plan's figures as PNG bytes: ``"sigma"`` (:func:`plot_sigma`) and ``"maneuver"`` (one maneuver's inputs).
+
+    Parameters
+    ----------
+    plan : Plan
+        From :func:`fdtool.planning.plan`.
+    dpi : int
+        Resolution, dots per inch.
+    """
+    import matplotlib.pyplot as plt
+
+    from .inputs import plot_inputs
+
+    out = {"sigma": _png(plot_sigma(plan), dpi)}
+    fig = plot_inputs(plan.maneuver.input_design())
+    try:
+        out["maneuver"] = _png(fig, dpi)
+    finally:
+        plt.close(fig)  # plot_inputs draws through pyplot: its figure is registered there
+    return out

@@ -57,8 +57,8 @@ def test_response_constraint_is_kept() -> None:
     rows = np.array([t**2])
     prob = _line_fit("D", (0, 1), rows=rows, limits=np.array([0.3]))
     sol = solve(prob, iterations=300, tol=1e-9)
-    assert float(rows @ sol.power) <= 0.3 * (1 + 1e-6)
-    assert float(rows @ sol.power) == pytest.approx(0.3, rel=1e-3)
+    assert float((rows @ sol.power)[0]) <= 0.3 * (1 + 1e-6)
+    assert float((rows @ sol.power)[0]) == pytest.approx(0.3, rel=1e-3)
     assert sol.power.sum() <= 1.0 + 1e-9
 
 
