@@ -13,7 +13,7 @@ For each seed:
    lays the two logs end to end as the records of one analysis) and compare the
    achieved σ of the targets with the plan's predictions.
 
-    python benchmarks/planning.py --seeds 20 --jobs 2
+    python benchmarks/planning.py --seeds 20 --jobs 1 --json planning.json
 
 Prints per seed and target the predicted and achieved σ (plan and doublets) and,
 over the seeds, the mean ratio achieved / predicted with its spread, and how often
@@ -90,7 +90,10 @@ def _fly(ac: Any, maneuver: Any, repeats: int, spec: Any, seed: int, path: Path)
 
 
 def run_seed(seed: int, quick: bool = False, folder: Path | None = None) -> dict[str, Any]:
-    """One seed of the study (see the module docstring)."""
+    """One seed of the study (see the module docstring); its logs go to ``folder`` (a temporary one by default)."""
+    if folder is None:
+        with tempfile.TemporaryDirectory(prefix="fdtool-plan-") as tmp:
+            return run_seed(seed, quick, Path(tmp))
     import fdtool
     from fdtool.aircraft import load_aircraft
     from fdtool.io import read_records, write
@@ -100,7 +103,7 @@ def run_seed(seed: int, quick: bool = False, folder: Path | None = None) -> dict
 
     ac = dataclasses.replace(load_aircraft(REPO / "configs" / "f4.toml"), sensors={})
     spec = sensor_spec(ac)
-    tmp = Path(folder or tempfile.mkdtemp(prefix="fdtool-plan-"))
+    tmp = Path(folder)
     settings = _settings()
     t0 = time.perf_counter()
     with warnings.catch_warnings():
@@ -133,6 +136,7 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
             r = np.array([x[which]["achieved"][t] / x[which]["predicted"][t] for x in runs])
             out[f"{which}:{t}"] = {"mean_ratio": float(r.mean()), "sd_ratio": float(r.std(ddof=1)) if r.size > 1 else 0.0,
                                    "min_ratio": float(r.min()), "max_ratio": float(r.max()),
+                                   "within_25pct": int(np.sum(np.abs(r - 1.0) <= 0.25)),
                                    "mean_predicted": float(np.mean([x[which]["predicted"][t] for x in runs])),
                                    "mean_achieved": float(np.mean([x[which]["achieved"][t] for x in runs]))}
     for t in TARGETS:
@@ -140,6 +144,14 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
             "predicted": int(sum(x["plan"]["predicted"][t] < x["doublets"]["predicted"][t] for x in runs)),
             "achieved": int(sum(x["plan"]["achieved"][t] < x["doublets"]["achieved"][t] for x in runs))}
     return out
+
+
+def _print_run(x: dict[str, Any]) -> None:
+    cells = [f"seed {x['seed']:3d} {x['repeats']} x {x['label']:<28}"]
+    for t in TARGETS:
+        cells.append(f"{t}: today {x['today'][t]:.3g} plan {x['plan']['predicted'][t]:.3g}/{x['plan']['achieved'][t]:.3g} "
+                     f"doublets {x['doublets']['predicted'][t]:.3g}/{x['doublets']['achieved'][t]:.3g}")
+    print("  ".join(cells) + f"  ({x['plan_s']:.0f} s plan, {x['total_s']:.0f} s all)", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -154,20 +166,26 @@ def main(argv: list[str] | None = None) -> int:
     from fdtool.parallel import fork_map
 
     fn = (lambda s: run_seed(s, a.quick))
-    runs = fork_map(fn, seeds, processes=a.jobs) if a.jobs > 1 else [fn(s) for s in seeds]
-    for x in runs:
-        cells = [f"seed {x['seed']:3d} {x['repeats']} x {x['label']:<28}"]
-        for t in TARGETS:
-            cells.append(f"{t}: today {x['today'][t]:.3g} plan {x['plan']['predicted'][t]:.3g}/{x['plan']['achieved'][t]:.3g} "
-                         f"doublets {x['doublets']['predicted'][t]:.3g}/{x['doublets']['achieved'][t]:.3g}")
-        print("  ".join(cells) + f"  ({x['plan_s']:.0f} s plan, {x['total_s']:.0f} s all)")
+    t0 = time.perf_counter()
+    if a.jobs > 1:
+        runs = fork_map(fn, seeds, processes=a.jobs)
+        for x in runs:
+            _print_run(x)
+    else:
+        # one at a time: each seed printed (and the JSON rewritten) as soon as it is done
+        runs = []
+        for sd in seeds:
+            runs.append(fn(sd))
+            _print_run(runs[-1])
+            if a.json:
+                a.json.write_text(json.dumps({"runs": runs}, indent=1, default=float) + "\n")
     s = summarise(runs)
-    print(f"\n{s['seeds']} seeds; ratio achieved / predicted σ (mean ± sd, range):")
+    print(f"\n{s['seeds']} seeds in {time.perf_counter() - t0:.0f} s; ratio achieved / predicted σ (mean ± sd, range):")
     for which in ("plan", "doublets"):
         for t in TARGETS:
             d = s[f"{which}:{t}"]
             print(f"  {which:<9}{t:<9}{d['mean_ratio']:.3f} ± {d['sd_ratio']:.3f}  [{d['min_ratio']:.3f}, {d['max_ratio']:.3f}]"
-                  f"  mean σ predicted {d['mean_predicted']:.4g}, achieved {d['mean_achieved']:.4g}")
+                  f"  within 25 % in {d['within_25pct']}/{s['seeds']}  mean σ predicted {d['mean_predicted']:.4g}, achieved {d['mean_achieved']:.4g}")
     for t in TARGETS:
         b = s[f"beats:{t}"]
         print(f"  plan beats doublets on {t}: predicted in {b['predicted']}/{s['seeds']}, achieved in {b['achieved']}/{s['seeds']}")
