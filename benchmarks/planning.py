@@ -104,6 +104,7 @@ def run_seed(seed: int, quick: bool = False, folder: Path | None = None) -> dict
     ac = dataclasses.replace(load_aircraft(REPO / "configs" / "f4.toml"), sensors={})
     spec = sensor_spec(ac)
     tmp = Path(folder)
+    tmp.mkdir(parents=True, exist_ok=True)
     settings = _settings()
     t0 = time.perf_counter()
     with warnings.catch_warnings():
