@@ -14,8 +14,8 @@ not from the config's a-priori (or, for a simulated flight, true) derivatives:
 
 Derivatives no flight determined keep the config's values (listed in the plan).
 The linear model is then the simulator's own (:func:`fdtool.sim.linear.build_state_space`),
-so the design, the predicted regressors and the simulated analysis of
-:mod:`fdtool.planning.colour` all see the same aircraft.
+so the design, the predicted regressors and the rehearsal of
+:mod:`fdtool.planning.rehearsal` all see the same aircraft.
 """
 
 from __future__ import annotations

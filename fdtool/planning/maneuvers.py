@@ -91,30 +91,10 @@ def shaped_multisine(freqs_hz: np.ndarray, amps: np.ndarray, duration_s: float, 
             r = relative_peak_factor(_synth(bins, a, ph, n))
             if r < best - 1e-12:
                 best, best_ph = r, ph
-    ph = _zero_start(f, a, best_ph, duration_s)
+    from ..sim.inputs.multisine import shift_to_zero_crossing
+
+    ph = shift_to_zero_crossing(f, best_ph, duration_s, a)
     return ph, _synth(bins, a, ph, n)
-
-
-def _zero_start(f: np.ndarray, a: np.ndarray, ph: np.ndarray, T: float) -> np.ndarray:
-    """Phases of the same periodic signal shifted to start on its steepest upward zero crossing."""
-    m = max(256, int(40 * f.max() * T))
-    tau = np.arange(m) * (T / m)
-    u = np.sin(2 * np.pi * np.outer(tau, f) + ph) @ a
-    up = np.flatnonzero((u[:-1] < 0) & (u[1:] >= 0))
-    if up.size == 0:
-        return ph
-    i = int(up[np.argmax(u[up + 1] - u[up])])
-    x = tau[i] + (T / m) * (-u[i]) / (u[i + 1] - u[i])
-    for _ in range(30):  # Newton on the analytic sum
-        arg = 2 * np.pi * f * x + ph
-        val, der = float(np.sin(arg) @ a), float((2 * np.pi * f * np.cos(arg)) @ a)
-        if der == 0.0:
-            break
-        step = val / der
-        x -= step
-        if abs(step) < 1e-14 * T:
-            break
-    return np.angle(np.exp(1j * (ph + 2 * np.pi * f * x)))
 
 
 @dataclass(frozen=True)

@@ -160,18 +160,13 @@ def settings_from_config(ac: Any, base: PlanSettings | None = None) -> PlanSetti
     resp = dict(base.response_limits)
     if "amplitude_deg" in table:
         amps = {**_table(table["amplitude_deg"], "amplitude_deg", where, _DEG), **amps}
-    if "response_deg" in table:
-        got = _table(table["response_deg"], "response_deg", where, _DEG)
-        bad = [k for k in got if k not in RESPONSE_ANGLES]
-        if bad:
-            raise ConfigError(f"{where}: [planning] response_deg.{bad[0]}: angles are {', '.join(RESPONSE_ANGLES)}")
-        resp = {**got, **resp}
-    if "response_dps" in table:
-        got = _table(table["response_dps"], "response_dps", where, _DEG)
-        bad = [k for k in got if k not in RESPONSE_RATES]
-        if bad:
-            raise ConfigError(f"{where}: [planning] response_dps.{bad[0]}: rates are {', '.join(RESPONSE_RATES)}")
-        resp = {**got, **resp}
+    for key, allowed, what in (("response_deg", RESPONSE_ANGLES, "angles"), ("response_dps", RESPONSE_RATES, "rates")):
+        if key in table:
+            got = _table(table[key], key, where, _DEG)
+            bad = [k for k in got if k not in allowed]
+            if bad:
+                raise ConfigError(f"{where}: [planning] {key}.{bad[0]}: {what} are {', '.join(allowed)}")
+            resp = {**got, **resp}  # the settings given win over the config
     fmax = base.f_max_hz
     if "f_max_hz" in table and fmax is None:
         v = table["f_max_hz"]

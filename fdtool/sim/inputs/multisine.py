@@ -114,16 +114,33 @@ def optimise_peak_factor(bins: np.ndarray, phases: np.ndarray, n: int, iteration
     return np.angle(np.exp(1j * best_ph))
 
 
-def _shift_to_zero_crossing(f: np.ndarray, ph: np.ndarray, T: float) -> np.ndarray:
+def shift_to_zero_crossing(f: np.ndarray, ph: np.ndarray, T: float, amps: np.ndarray | None = None) -> np.ndarray:
     """Phases of the same periodic signal shifted in time to start at an upward zero crossing.
 
     Of the upward crossings in one period the steepest is taken (a well-conditioned
-    root), refined by Newton's method on the analytic sum ``Σ sin(2π f_k τ + φ_k)``;
+    root), refined by Newton's method on the analytic sum ``Σ a_k sin(2π f_k τ + φ_k)``;
     the shift τ becomes the phase change ``2π f_k τ`` of each harmonic.
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        Harmonics, Hz.
+    ph : numpy.ndarray
+        Their phases, rad.
+    T : float
+        Period, s.
+    amps : numpy.ndarray, optional
+        Amplitude of each harmonic (default: equal amplitudes).
     """
     n = max(64, int(40 * f.max() * T))  # dense enough to see every crossing
     tau = np.arange(n) * (T / n)
-    u = np.sin(2 * np.pi * np.outer(tau, f) + ph).sum(axis=1)
+    # equal amplitudes summed as such: design-input's multisines stay bit-identical
+    a = None if amps is None else np.asarray(amps, dtype=float)
+
+    def total(x: np.ndarray) -> np.ndarray:
+        return x.sum(axis=-1) if a is None else x @ a
+
+    u = total(np.sin(2 * np.pi * np.outer(tau, f) + ph))
     up = np.flatnonzero((u[:-1] < 0) & (u[1:] >= 0))
     if up.size == 0:
         return ph
@@ -132,7 +149,7 @@ def _shift_to_zero_crossing(f: np.ndarray, ph: np.ndarray, T: float) -> np.ndarr
     x = tau[i] + (T / n) * (-u[i]) / (u[i + 1] - u[i])
     for _ in range(20):
         arg = 2 * np.pi * f * x + ph
-        val, der = float(np.sin(arg).sum()), float((2 * np.pi * f * np.cos(arg)).sum())
+        val, der = float(total(np.sin(arg))), float(total(2 * np.pi * f * np.cos(arg)))
         if der == 0.0:
             break
         step = val / der
@@ -391,7 +408,7 @@ def orthogonal_multisine(
                 raise ConfigError(f"multisine: axis {a!r} needs {m} phases, got {ph.size}")
         f = k * fb
         if zero_start:
-            ph = _shift_to_zero_crossing(f, ph, T)
+            ph = shift_to_zero_crossing(f, ph, T)
         unit = np.sin(2 * np.pi * np.outer(time, f) + ph).sum(axis=1)
         peak = float(np.max(np.abs(unit)))
         comp = np.full(m, amps[i] / peak if peak > 0 else 0.0)
