@@ -8,7 +8,7 @@ For each seed:
 2. plan from that result: targets ``Cn_r`` and ``CY_beta``, 60 s, D-optimal
    (``fdtool.planning.plan``);
 3. fly the plan (the plan's ``plan.csv`` sequence) and, separately, the default
-   doublet set of the same length, with the same sensors and a new seed;
+   doublet set repeated to at least the plan's length, with the same sensors and a new seed;
 4. identify each new flight *together with today's* (``fdtool.io.read_records``
    lays the two logs end to end as the records of one analysis) and compare the
    achieved σ of the targets with the plan's predictions.

@@ -526,15 +526,9 @@ def plan(
         J = ctx.information(XtX)
         evaluated.append((ctx.value(J), man, reps, k, XtX, peaks, J))
     evaluated.sort(key=lambda e: (e[0], e[1].duration_s * e[2]))
-    best_len = evaluated[0][1].duration_s * evaluated[0][2]
-    ref_unit = default_doublets(controls, amps, ps, dt)
-    ref_reps = max(1, int(math.floor(best_len / ref_unit.duration_s + 1e-9)))
-    ref_unit, ref_k = _fit_to_limits(ctx, ref_unit, amps, ref_reps)
-    XtX_ref, peaks_ref = ctx.respond(ref_unit, ref_reps)
 
     # -- the best few rehearsed: flown on the identified model, identified with the flights flown --
     finals: dict[int, tuple[float, dict[str, np.ndarray]]] = {}
-    C_ref = {m: covariance(J) for m, J in ctx.information(XtX_ref).items()}
     rehearsed = flown is not None and ps.realizations > 0
     if rehearsed:
         colour = (f"rehearsal: {ps.realizations} noise draw(s) of the planned flight in fdtool's {ps.fidelity} "
@@ -551,7 +545,6 @@ def plan(
             _, man, reps, _, _, _, _ = evaluated[j]
             C = rehearse(man, reps)
             finals[j] = (ctx.value_cov(C), C)
-        C_ref = rehearse(ref_unit, ref_reps)
         order = sorted(finals, key=lambda j: finals[j][0]) + [j for j in range(len(evaluated)) if j not in finals]
     else:
         why = why if flown is None else "realizations = 0"
@@ -563,6 +556,15 @@ def plan(
     best_j = order[0]
     _, man, reps, kscale, XtX, peaks, J_design = evaluated[best_j]
     C_best = finals[best_j][1] if best_j in finals else {m: covariance(J) for m, J in J_design.items()}
+
+    # -- the reference: the default doublet set repeated to at least the plan's length ----------
+    # (never shorter than the plan, so that "the plan beats the doublets" is not a matter of time)
+    ref_unit = default_doublets(controls, amps, ps, dt)
+    ref_reps = max(1, int(math.ceil(man.duration_s * reps / ref_unit.duration_s - 1e-9)))
+    ref_unit, ref_k = _fit_to_limits(ctx, ref_unit, amps, ref_reps)
+    XtX_ref, peaks_ref = ctx.respond(ref_unit, ref_reps)
+    C_ref = rehearse(ref_unit, ref_reps) if rehearsed else {m: covariance(J)
+                                                             for m, J in ctx.information(XtX_ref).items()}
 
     # -- goal, predictions, candidates --------------------------------------------------------
     goal_reps = _goal_repeats(ctx, ctx.effective_new(C_best, reps) if best_j in finals else

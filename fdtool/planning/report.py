@@ -8,7 +8,7 @@ replaced only when asked)::
     plan.html        the same, self-contained, with the figures embedded
     maneuver.csv     the best maneuver, once (time [s], <control> [deg]): fdtool simulate --input
     plan.csv         the planned sequence (the maneuver repeated), for the flight computer or pilot card
-    reference.csv    the default doublet set of the same length it is compared with
+    reference.csv    the default doublet set repeated to at least the plan's length, it is compared with
     maneuver.png, plan.png, reference.png   their signals and spectra (fdtool design-input's figure)
     figures/sigma.png                       today's σ beside the predicted ones
 
@@ -116,7 +116,7 @@ def plan_markdown(plan: Plan) -> str:
              f"- Inputs: {f['inputs']}; {f['frequencies']}.",
              f"- Amplitudes: {f['peaks']}.",
              f"- Predicted largest response: {f['responses']} (limits: {f['limits']}).",
-             f"- Compared with the default doublet set of the same length: {f['reference']}.",
+             f"- Compared with the default doublet set repeated to at least the same length: {f['reference']}.",
              "- Files: `plan.csv` (the sequence), `maneuver.csv` (one maneuver), `reference.csv` (the doublets); "
              "`fdtool simulate --input plan.csv` flies them in the simulator.", "",
              "## Standard errors", "",
@@ -149,7 +149,7 @@ def plan_html(plan: Plan, figures: Mapping[str, bytes] | None = None) -> str:
     """``plan.html``: the summary with the figures (``name -> PNG bytes``) embedded."""
     figs = [{"title": t, "caption": c, "data": base64.b64encode(figures[n]).decode("ascii")}
             for n, t, c in (("sigma", "Relative standard errors",
-                             "Today's, and predicted after the plan and after the default doublets of the same length "
+                             "Today's, and predicted after the plan and after the default doublets repeated to at least the same length "
                              "(each fitted together with the flights flown); the red mark is the goal."),
                             ("maneuver", "The maneuver", "Control perturbations from trim and their amplitude spectra "
                                                          "(one maneuver)."))

@@ -40,7 +40,7 @@ class Prediction:
     planned : float
         Predicted after the planned maneuvers, fitted with the flights flown.
     reference : float
-        Predicted after the default doublet set of the same length instead.
+        Predicted after the default doublet set repeated to at least the plan's length instead.
     goal : float
         The σ goal (NaN when the derivative is not a target).
     target : bool
@@ -147,7 +147,7 @@ class Plan:
         Repeats of the maneuver that reach every target's goal (with the flights
         flown; 0 when met today; None when the maneuver cannot).
     reference : Candidate
-        The default doublet set of the same length, as predicted.
+        The default doublet set repeated to at least the plan's length, as predicted.
     reference_maneuver : Maneuver
         Its unit.
     candidates : tuple of Candidate
@@ -243,7 +243,7 @@ class Plan:
         else:
             lines.append(f"goal ({self.goal_text}): {self.goal_repeats} x this maneuver, "
                          f"{self.goal_time_s:.0f} s of flight")
-        lines.append(f"default doublets of the same length ({self.reference.repeats} x {self.reference.label}): "
+        lines.append(f"default doublets, at least as long ({self.reference.repeats} x {self.reference.label}): "
                      f"criterion {self.reference.criterion_final if math.isfinite(self.reference.criterion_final) else self.reference.criterion:.4g}"
                      f" vs {b.criterion_final if math.isfinite(b.criterion_final) else b.criterion:.4g}")
         lines.extend(f"warning: {w}" for w in self.warnings)

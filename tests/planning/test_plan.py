@@ -37,9 +37,9 @@ def test_plan_predicts_less_than_today_and_beats_the_default_doublets(today, fas
     p = fast_plan
     assert p.targets == TARGETS and p.criterion == "D"
     assert 0 < p.duration_s <= 30.0 + 1e-9 and p.repeats >= 1
-    # the reference is the default doublet set of (at most) the plan's length
+    # the reference is the default doublet set repeated to at least the plan's length (one unit more at most)
     assert p.reference.reference and p.reference.kind == "doublet"
-    assert p.reference.duration_s <= p.duration_s + 1e-9
+    assert p.duration_s - 1e-9 <= p.reference.duration_s < p.duration_s + p.reference.unit_duration_s
     by_model = {r.model: r for r in today.results}
     for pr in p.predictions:
         # information only adds: nothing gets worse, and today's σ is the flight's own
@@ -48,7 +48,7 @@ def test_plan_predicts_less_than_today_and_beats_the_default_doublets(today, fas
     for t in TARGETS:
         pr = p.prediction(t)
         assert pr.target and pr.planned < 0.8 * pr.today
-        assert pr.planned < pr.reference  # the design beats the doublets of the same length
+        assert pr.planned < pr.reference  # the design beats the doublets at least as long
         assert pr.goal == pytest.approx(0.05 * abs(pr.value))
     assert p.best.criterion <= p.reference.criterion
     assert [c.criterion for c in p.candidates] == sorted(c.criterion for c in p.candidates)

@@ -32,7 +32,7 @@ def test_achieved_sigma_within_25_percent_of_predicted_and_the_plan_beats_double
             for which in ("plan", "doublets"):
                 ratio = x[which]["achieved"][t] / x[which]["predicted"][t]
                 assert 0.75 <= ratio <= 1.25, f"seed {x['seed']} {which} {t}: achieved / predicted σ = {ratio:.3f}"
-            # the plan beats the default doublets of the same length, predicted and flown
+            # the plan beats the default doublets at least as long, predicted and flown
             assert x["plan"]["predicted"][t] < x["doublets"]["predicted"][t]
             assert x["plan"]["achieved"][t] < x["doublets"]["achieved"][t]
             # and the flights flown are improved on
