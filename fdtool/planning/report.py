@@ -149,8 +149,9 @@ def plan_html(plan: Plan, figures: Mapping[str, bytes] | None = None) -> str:
     """``plan.html``: the summary with the figures (``name -> PNG bytes``) embedded."""
     figs = [{"title": t, "caption": c, "data": base64.b64encode(figures[n]).decode("ascii")}
             for n, t, c in (("sigma", "Relative standard errors",
-                             "Today's, and predicted after the plan and after the default doublets repeated to at least the same length "
-                             "(each fitted together with the flights flown); the red mark is the goal."),
+                             "Today's, and predicted after the plan and after the default doublets repeated to at "
+                             "least the same length (each fitted together with the flights flown); the red mark is "
+                             "the goal."),
                             ("maneuver", "The maneuver", "Control perturbations from trim and their amplitude spectra "
                                                          "(one maneuver)."))
             if figures and n in figures]
