@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 from scipy.linalg import expm
@@ -237,6 +237,7 @@ def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
 def simulate_linear_states(
     A: np.ndarray | list, B: np.ndarray, du: np.ndarray, dt: float, x0: np.ndarray | None = None,
     schedule: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] | None = None,
+    feedback: Callable[[int, np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Propagate ẋ = A x + B u (+ c after a model change) with ZOH inputs.
 
@@ -253,6 +254,9 @@ def simulate_linear_states(
     schedule : list of (step index, A, B, c), optional
         Model changes (failures) from a step index on; ``c`` is a constant
         state-derivative term (the force and moment change at the trim controls).
+    feedback : callable, optional
+        ``feedback(k, x_k)`` gives the input of step ``k`` from the state at its start
+        (a closed loop), in place of ``du[k]``.
 
     Returns
     -------
@@ -270,6 +274,9 @@ def simulate_linear_states(
     Phi, Gam = discretize(Ac, Bc, dt)
     Gc = np.zeros(n)
     ci = 0
+    if feedback is not None:
+        U = np.zeros((N, B.shape[1]))
+        models = [(0, Ac, Bc, cc)]
     for k in range(N):
         while ci < len(changes) and changes[ci][0] <= k:
             Ac, Bc, cc = changes[ci][1], changes[ci][2], np.asarray(changes[ci][3], dtype=float)
@@ -277,10 +284,54 @@ def simulate_linear_states(
             # the constant term is a held input too: Γ_c = ∫ e^{As} ds c
             Gc = discretize(Ac, cc.reshape(-1, 1), dt)[1].ravel()
             ci += 1
+            if feedback is not None:
+                models.append((k, Ac, Bc, cc))
         x[k] = cur
-        xd[k] = Ac @ cur + Bc @ du[k] + cc
-        cur = Phi @ cur + Gam @ du[k] + Gc
+        if feedback is None:
+            xd[k] = Ac @ cur + Bc @ du[k] + cc
+            cur = Phi @ cur + Gam @ du[k] + Gc
+        else:
+            U[k] = u_k = feedback(k, cur)
+            cur = Phi @ cur + Gam @ u_k + Gc
+    if feedback is not None:
+        # state derivatives of the closed loop, model by model (one product per model, not per step)
+        ends = [m[0] for m in models[1:]] + [N]
+        for (k0, Am, Bm, cm), k1 in zip(models, ends):
+            xd[k0:k1] = x[k0:k1] @ Am.T + U[k0:k1] @ Bm.T + cm
     return x, xd
+
+
+def _feedback(closed_loop: Any, ss: StateSpace, trim_u: Mapping[str, float], du: np.ndarray,
+              gust: np.ndarray | None, dt: float) -> Callable[[int, np.ndarray], np.ndarray]:
+    """The closed loop as a :func:`simulate_linear_states` feedback; it writes each step's inputs into ``du``."""
+    c = ss.condition
+    al0, V0, th0 = c.alpha_rad, c.V_mps, c.theta_rad
+    # commanded channel → input column of the model (channels the model has no column for drop out)
+    P = np.zeros((len(ss.inputs), len(closed_loop.channels)))
+    for i, name in enumerate(closed_loop.channels):
+        if name in ss.inputs:
+            P[ss.inputs.index(name), i] = 1.0
+    u_trim = np.array([float(trim_u.get(name, 0.0)) for name in ss.inputs])
+    vd0 = -V0 * math.sin(th0 - al0)
+    dev = np.zeros(10)
+    dh = 0.0
+
+    def feedback(k: int, x: np.ndarray) -> np.ndarray:
+        nonlocal dh
+        dev[:4] = x[:4]
+        dev[4] = dh
+        dev[5:] = x[4:9]
+        dev[9] = (dev[9] + math.pi) % (2.0 * math.pi) - math.pi
+        du[k] = P @ closed_loop.step(k, dev) - u_trim
+        # altitude: ḣ = −v_d of the inertial velocity, with the output equations' kinematics
+        al, V, be, th, ph = al0 + x[0], V0 + x[1], x[4], th0 + x[3], x[7]
+        cb, ct = math.cos(be), math.cos(th)
+        vd = V * (-math.sin(th) * math.cos(al) * cb + math.sin(ph) * ct * math.sin(be)
+                  + math.cos(ph) * ct * math.sin(al) * cb)
+        dh -= (vd - vd0) * dt
+        return du[k] if gust is None else np.concatenate([du[k], gust[k]])
+
+    return feedback
 
 
 def simulate_linear(
@@ -292,6 +343,7 @@ def simulate_linear(
     aero_schedule: object | None = None,
     trim_result: object | None = None,
     wind_b: Mapping[str, np.ndarray] | None = None,
+    closed_loop: Any = None,
 ) -> dict[str, np.ndarray]:
     """Simulate the linear model and return the canonical channels on ``t_out``.
 
@@ -315,6 +367,10 @@ def simulate_linear(
     wind_b : mapping, optional
         Gusts ``u_g v_g w_g`` (m/s, body axes) and ``p_g`` (rad/s) on ``t_ctrl``
         (:func:`gust_matrix`); the air-data outputs are then air-relative.
+    closed_loop : fdtool.sim.autopilot.ClosedLoop, optional
+        Autopilot and actuators: each internal step's controls come from it, with the
+        state at the start of the step (the altitude deviation integrated from the
+        exact kinematics of the linear states), instead of ``controls``.
 
     Returns
     -------
@@ -352,11 +408,12 @@ def simulate_linear(
             s_mixed = build_state_space(ac, aero=mixed, trim_result=tr)
             B2 = np.hstack([s2.B, gust_matrix(ac, s2, aset, tr)]) if has_wind else s2.B
             sched.append((k0, s2.A, B2, (s2.B - s_mixed.B) @ u0))
+    feedback = None if closed_loop is None else _feedback(closed_loop, ss, trim_u, du, gust if has_wind else None, dt)
     if has_wind:
         x, xd = simulate_linear_states(ss.A, np.hstack([ss.B, gust_matrix(ac, ss, None, tr)]),
-                                       np.hstack([du, gust]), dt, schedule=sched)
+                                       np.hstack([du, gust]), dt, schedule=sched, feedback=feedback)
     else:
-        x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched)
+        x, xd = simulate_linear_states(ss.A, ss.B, du, dt, schedule=sched, feedback=feedback)
     idx = np.arange(0, t_ctrl.size, step)[: t_out.size]
     if idx.size < t_out.size:
         raise ConfigError("internal grid shorter than the output grid")

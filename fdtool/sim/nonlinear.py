@@ -399,6 +399,7 @@ def simulate_nonlinear(
     aero: AeroSchedule | Mapping[str, float] | None = None,
     wind_b: Mapping[str, np.ndarray] | None = None,
     mass_changes: Sequence[tuple[float, AircraftConfig]] = (),
+    closed_loop: Any = None,
 ) -> dict[str, np.ndarray]:
     """Integrate the 6-DOF model from trim and return the canonical channels on ``t_out``.
 
@@ -422,6 +423,10 @@ def simulate_nonlinear(
         ``u_g v_g w_g`` (m/s, body axes) and ``p_g`` (rad/s) on ``t_ctrl``.
     mass_changes : sequence of (float, AircraftConfig)
         From each time on (s), the mass and inertia of that config (a payload drop).
+    closed_loop : fdtool.sim.autopilot.ClosedLoop, optional
+        Autopilot and actuators: each internal step's controls come from its
+        :meth:`~fdtool.sim.autopilot.ClosedLoop.step` with the state at the start of the
+        step (held over the step) instead of ``controls``.
 
     Returns
     -------
@@ -455,7 +460,10 @@ def simulate_nonlinear(
     T0, th0 = tr.thrust_N, tr.throttle
     j = 0
     for i in range(n):
-        c = {k: float(ctrl_arr[k][i]) for k in CONTROLS}
+        if closed_loop is not None:
+            c = dict(zip(closed_loop.channels, closed_loop.step(i, _deviations(x, tr)).tolist()))
+        else:
+            c = {k: float(ctrl_arr[k][i]) for k in CONTROLS}
         wb = (float(wind["u_g"][i]), float(wind["v_g"][i]), float(wind["w_g"][i]))
         pg = float(wind["p_g"][i])
         a = sched.at(float(t_ctrl[i]))
@@ -478,6 +486,21 @@ def simulate_nonlinear(
     if j < t_out.size:
         raise ConfigError("internal grid shorter than the output grid")
     return out
+
+
+def _deviations(x: np.ndarray, tr: TrimResult) -> np.ndarray:
+    """The autopilot's feedback: inertial deviations from trim of the 12 states.
+
+    Δα, ΔV (m/s), q, Δθ, Δh (m), β, p, r, φ, Δψ (rad, rad/s).
+    """
+    from .autopilot import wrap_angle
+
+    u, v, w = float(x[0]), float(x[1]), float(x[2])
+    V = math.sqrt(u * u + v * v + w * w)
+    alpha = math.atan2(w, u)
+    beta = math.asin(max(-1.0, min(1.0, v / V))) if V > 0 else 0.0
+    return np.array([alpha - tr.alpha_rad, V - tr.condition.V_mps, x[4], x[7] - tr.theta_rad, -x[11],
+                     beta, x[3], x[5], x[6], wrap_angle(float(x[8] - tr.x0[8]))])
 
 
 def _record(out: dict[str, np.ndarray], j: int, x: np.ndarray, ev: _Eval, af: Airframe,

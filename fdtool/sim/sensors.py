@@ -10,9 +10,14 @@ measured one, in this order (physical order of a sensor chain):
 2. **delays** — ``x(t - τ)`` by linear interpolation (the first value is held
    before the record starts), and sampling at the logger rate;
 3. **scale factors and biases** — ``measured = scale × true + bias``;
-4. **noise** — white Gaussian noise with the seed 000 convention
-   ``σ_j = level × (max_j − min_j) / 3`` on every non-control channel, and
-   first-order Gauss–Markov (coloured) noise with given σ and correlation time;
+4. **noise** — white Gaussian noise on every non-control channel, scaled from
+   the excitation (:attr:`SensorSpec.noise_scale`): by default
+   ``σ_j = level × RMS_j`` with ``RMS_j`` the RMS excursion of the true channel
+   from its trim over the maneuver windows, so that ``level`` is the
+   noise-to-excitation ratio whatever the flight does elsewhere; or seed 000's
+   ``σ_j = level × (max_j − min_j) / 3`` over the whole record (``"range"``, for
+   studies that reproduce that paper).  First-order Gauss–Markov (coloured) noise
+   with given σ and correlation time is added to it;
 5. **quantisation** — rounding to the LSB of the channel (after the noise, as
    an ADC does, so logged values lie on the LSB grid).
 
@@ -25,7 +30,7 @@ import dataclasses
 import math
 import zlib
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -38,6 +43,9 @@ from ..flight import Channel, FlightData, ProcessingStep, interpolate
 _SENSOR_CHANNELS = {"alpha_vane": ("alpha",), "beta_vane": ("beta",), "pitot": ("V",),
                     "accelerometer": ("ax", "ay", "az"), "gyro": ("p", "q", "r")}
 
+#: what a noise level is a fraction of (:attr:`SensorSpec.noise_scale`)
+NOISE_SCALES = ("excitation", "range")
+
 #: control deflections and throttle: no measurement noise on them (seed 000)
 CONTROL_CHANNELS = ("de", "da", "dr", "de_left", "de_right", "da_left", "da_right", "df", "dstab", "throttle")
 
@@ -49,8 +57,14 @@ class SensorSpec:
     Attributes
     ----------
     noise_level : float
-        White-noise level, fraction (0.05 = 5 %): ``σ_j = level × (max_j − min_j) / 3``
-        of the true channel over the record (seed 000 Eq. 35).
+        White-noise level, fraction (0.05 = 5 %) of each channel's excitation (:attr:`noise_scale`).
+    noise_scale : {"excitation", "range"}
+        What the level is a fraction of.  ``"excitation"`` (default): the RMS excursion of
+        the true channel from its trim over the maneuver windows (``σ_j = level × RMS_j``);
+        :func:`apply_sensors` takes the trim reference and the windows, and uses the whole
+        record and the first sample when they are not given.  ``"range"``: seed 000 Eq. 35,
+        ``σ_j = level × (max_j − min_j) / 3`` over the whole record (a departure or a slow
+        drift then makes the noise large on every sample).
     rate_hz : float, optional
         Logger sample rate, Hz; the simulation rate when ``None``.
     biases : mapping of str to float
@@ -79,6 +93,7 @@ class SensorSpec:
     """
 
     noise_level: float = 0.0
+    noise_scale: str = "excitation"
     rate_hz: float | None = None
     biases: Mapping[str, float] = field(default_factory=dict)
     scale_factors: Mapping[str, float] = field(default_factory=dict)
@@ -119,6 +134,10 @@ class SensorSpec:
                 if isinstance(v, bool) or not isinstance(v, int):
                     raise ConfigError(f"{where}: seed_offset must be an integer, got {v!r}")
                 kw[k] = v
+            elif k == "noise_scale":
+                if v not in NOISE_SCALES:
+                    raise ConfigError(f"{where}: noise_scale must be one of {', '.join(NOISE_SCALES)}, got {v!r}")
+                kw[k] = v
             elif k in ("lever_arms", "config_delays"):
                 if not isinstance(v, bool):
                     raise ConfigError(f"{where}: {k} must be true or false, got {v!r}")
@@ -133,6 +152,7 @@ class SensorSpec:
         """JSON-ready form (the truth file's ``noise`` entry)."""
         return {
             "noise_level": float(self.noise_level),
+            "noise_scale": self.noise_scale,
             "rate_hz": None if self.rate_hz is None else float(self.rate_hz),
             "biases": {k: float(v) for k, v in self.biases.items()},
             "scale_factors": {k: float(v) for k, v in self.scale_factors.items()},
@@ -256,6 +276,14 @@ def _channel_rng(base: int, offset: int, name: str, stream: int) -> np.random.Ge
     return np.random.default_rng([base, int(offset), zlib.crc32(name.encode()), stream])
 
 
+def _window_mask(t: np.ndarray, windows: Sequence[tuple[float, float]] | None) -> np.ndarray:
+    """Samples of ``t`` inside any of ``windows`` (every sample when that leaves fewer than 2)."""
+    mask = np.zeros(t.size, dtype=bool)
+    for a, b in windows or ():
+        mask |= (t >= a) & (t <= b)
+    return mask if np.count_nonzero(mask) >= 2 else np.ones(t.size, dtype=bool)
+
+
 def _check_map(spec_map: Mapping[str, Any], what: str, names: set[str]) -> None:
     for k in spec_map:
         if k not in names:
@@ -278,6 +306,8 @@ def apply_sensors(
     spec: SensorSpec,
     aircraft: AircraftConfig | None,
     rng: np.random.Generator | int | None,
+    reference: Mapping[str, np.ndarray] | None = None,
+    windows: Sequence[tuple[float, float]] | None = None,
 ) -> tuple[FlightData, dict[str, Any]]:
     """Measured flight from a true one.
 
@@ -296,6 +326,13 @@ def apply_sensors(
     rng : numpy.random.Generator or int or None
         Random source (one draw seeds the sensor streams together with
         ``spec.seed_offset``); an int is used as the seed itself.
+    reference : mapping of str to numpy.ndarray, optional
+        Trim value of each channel on the flight's time base (SI; positions move with
+        the trim velocity), for ``noise_scale = "excitation"``; a channel without one
+        takes its first sample (a simulated flight starts in trim).
+    windows : sequence of (float, float), optional
+        Spans (s) over which the excitation is measured: the maneuvers and their free
+        response; the whole record when None or when they hold fewer than 2 samples.
 
     Returns
     -------
@@ -400,10 +437,18 @@ def apply_sensors(
     # 4. noise ----------------------------------------------------------------
     base = _base_seed(rng)
     sigmas: dict[str, float] = {}
+    if spec.noise_scale not in NOISE_SCALES:
+        raise ConfigError(f"sensors: noise_scale must be one of {', '.join(NOISE_SCALES)}, got {spec.noise_scale!r}")
+    in_windows = _window_mask(t, windows)
     for n in noisy:
-        # seed 000: σ from the range of the true channel over the whole record
         x = values[n]
-        sig = level * float(np.max(x) - np.min(x)) / 3.0
+        if spec.noise_scale == "range":
+            # seed 000: σ from the range of the true channel over the whole record
+            sig = level * float(np.max(x) - np.min(x)) / 3.0
+        else:
+            ref = reference.get(n) if reference is not None else None
+            dev = (x - (x[0] if ref is None else np.asarray(ref, dtype=np.float64)))[in_windows]
+            sig = level * float(np.sqrt(np.mean(dev * dev)))
         sigmas[n] = sig
         if sig > 0:
             sampled[n] = sampled[n] + sig * _channel_rng(base, spec.seed_offset, n, 0).standard_normal(t_out.size)
@@ -431,6 +476,7 @@ def apply_sensors(
         chans.append(Channel(c.name, t_frozen, sampled[c.name], c.unit, c.source, c.source_unit, c.meta))
     errors: dict[str, Any] = {
         "noise_level": level,
+        "noise_scale": spec.noise_scale,
         "noise_sigma": sigmas,
         "colored": colored,
         "biases": biases,

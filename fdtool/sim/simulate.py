@@ -116,6 +116,8 @@ def simulate_flight(
     failures: Sequence[SurfaceFailure] | str = (),
     turbulence: str | float | None = None,
     flight_id: str | None = None,
+    autopilot: str = "auto",
+    envelope: Any = None,
 ) -> SimResult:
     """Simulate a flight of ``aircraft`` and return it with its truth.
 
@@ -145,6 +147,18 @@ def simulate_flight(
         Dryden turbulence: ``"light"``, ``"moderate"``, ``"severe"`` or σ_w (m/s).
     flight_id : str, optional
         ``meta["flight_id"]`` of the flight.
+    autopilot : {"auto", "off", "between", "on"}
+        Trim-holding autopilot (:mod:`fdtool.sim.autopilot`): ``"between"`` engages it
+        between maneuvers and disengages it (command frozen) during each maneuver and its
+        free response, so the identification data stay open loop; ``"on"`` keeps it
+        engaged throughout (closed-loop maneuvers); ``"off"`` flies open loop; ``"auto"``
+        (default) is ``"between"`` for a flight longer than
+        :data:`~fdtool.sim.autopilot.LONG_FLIGHT_S` (120 s) and ``"off"`` otherwise.
+    envelope : Envelope or mapping, optional
+        Bounds of the flight condition (:class:`fdtool.sim.envelope.Envelope`; default
+        10 % airspeed, 1000 m altitude, 60° bank, 30° pitch from trim).  A flight that
+        leaves them gets a ``departure`` entry in its truth and a
+        :class:`~fdtool.errors.DataQualityWarning`.
 
     Returns
     -------
@@ -156,6 +170,8 @@ def simulate_flight(
         For a bad aircraft, input, failure, noise or fidelity setting (one line naming it).
     """
     from . import inputs as _inputs
+    from .autopilot import MODES
+    from .envelope import Envelope
     from .sensors import apply_sensors
 
     ac = reference_config(aircraft)
@@ -199,6 +215,9 @@ def simulate_flight(
         raise ConfigError("a payload drop changes the mass and inertia in flight: use fidelity 'nonlinear'")
     spec = _noise_spec(noise)
     events, raw = _events(inputs)
+    if autopilot not in MODES:
+        raise ConfigError(f"autopilot must be one of {', '.join(MODES)}, got {autopilot!r}")
+    env = Envelope.from_value(envelope)
 
     n_out = int(round(duration / dt_out)) + 1
     t_out = np.arange(n_out) * dt_out
@@ -240,6 +259,10 @@ def simulate_flight(
     }
     for ch in lat_inputs[2:]:  # extra controls of a lateral-only model (the B-747's dstab)
         commanded[ch] = trim_u.get(ch, 0.0) + pert.get(ch, zeros)
+    from .autopilot import maneuver_windows
+
+    windows = maneuver_windows(t_int, events, pert if raw is not None else None)
+    ap_mode, closed = _autopilot(autopilot, duration, ac, tr, lon, t_int, windows, commanded, fails)
     if lon:
         af = airframe(ac)
         for ch in INPUTS:
@@ -267,8 +290,7 @@ def simulate_flight(
         lat_derivs = lateral_nondimensional_from_state_space(A4, B4, ac, names)
         for f in fails:
             entry = f.to_dict()
-            k0 = int(np.searchsorted(t_int, f.t_s - 1e-12))
-            entry["stuck_position_rad"] = {s: float(actual[s][min(k0, t_int.size - 1)]) for s in f.sides}
+            entry["stuck_position_rad"] = _stuck_position(f, actual, t_int)
             entry["derivatives_post"] = lat_derivs
             entry["dimensional_post"] = lateral_coefficients(A4, B4, names, cond.V_mps)
             failure_truth.append(entry)
@@ -283,8 +305,7 @@ def simulate_flight(
             post = schedule.at(f.t_s)
             entry = f.to_dict()
             if f.kind == "stuck":
-                k0 = int(np.searchsorted(t_int, f.t_s - 1e-12))
-                entry["stuck_position_rad"] = {s: float(actual[s][min(k0, t_int.size - 1)]) for s in f.sides}
+                entry["stuck_position_rad"] = _stuck_position(f, actual, t_int)
             entry["derivatives_post"] = {kk: float(v) for kk, v in post.items()}
             entry["derivatives_body_post"] = body_axis_derivatives(post, tr.alpha_rad, tr.CL, tr.CD)
             ac_post = _mass_after(ac, [d for d in drops if d.t_s <= f.t_s])
@@ -313,11 +334,18 @@ def simulate_flight(
     if fidelity == "nonlinear":
         mass_changes = [(d.t_s, _mass_after(ac, [x for x in drops if x.t_s <= d.t_s])) for d in drops]
         out = simulate_nonlinear(ac, t_out, actual, t_int, trim_result=tr, aero=schedule or nominal, wind_b=wind,
-                                 mass_changes=mass_changes)
+                                 mass_changes=mass_changes, closed_loop=closed)
     else:
         from .linear import simulate_linear
 
-        out = simulate_linear(ac, t_out, actual, t_int, aero_schedule=schedule, trim_result=tr, wind_b=wind)
+        out = simulate_linear(ac, t_out, actual, t_int, aero_schedule=schedule, trim_result=tr, wind_b=wind,
+                              closed_loop=closed)
+    if closed is not None:
+        # the deflections the closed loop took (maneuver input plus autopilot command, limited)
+        actual = closed.actual
+        for f, entry in zip(fails, failure_truth):
+            if f.kind == "stuck":
+                entry["stuck_position_rad"] = _stuck_position(f, actual, t_int)
     idx = np.arange(0, t_int.size, k)[:n_out]
     split = split_required(fails) or any(c in pert for c in ("de_left", "de_right"))
     if lon:
@@ -342,7 +370,25 @@ def simulate_flight(
                                        "duration_s": duration, "dt_s": dt_out, "turbulence": turbulence,
                                        "failures": [f.to_dict() for f in fails]})
     true_flight = FlightData(chans, meta, (step,))
-    measured, instrument_errors = apply_sensors(true_flight, spec, ac, rng_sens)
+    from .envelope import find_departure
+
+    theta0 = tr.theta_rad if tr is not None else cond.theta_rad
+    departure = find_departure(t_out, out["V"], out["h"], out["phi"], out["theta"], cond.V_mps, cond.altitude_m,
+                               theta0, env)
+    # noise from the excitation flown within the flight condition: a departure must not set it
+    noise_windows = _before(windows, departure.t_s if departure is not None else None)
+    reference = _trim_reference(ac, fidelity, tr, trim_u, commanded, true_flight, t_int[: k + 1])
+    measured, instrument_errors = apply_sensors(true_flight, spec, ac, rng_sens, reference=reference,
+                                                windows=noise_windows)
+    instrument_errors["excitation_windows_s"] = [[a, b] for a, b in noise_windows]
+    sim_warnings = []
+    if departure is not None:
+        import warnings
+
+        from ..errors import DataQualityWarning
+
+        sim_warnings.append(departure.message(fid))
+        warnings.warn(sim_warnings[-1], DataQualityWarning, stacklevel=2)
 
     # -- truth ----------------------------------------------------------------
     if lon:
@@ -375,6 +421,10 @@ def simulate_flight(
         "failures": failure_truth,
         "noise": spec.to_dict(),
         "turbulence": None if turbulence is None else {"model": "Dryden", "intensity": turbulence},
+        "autopilot": _autopilot_truth(autopilot, ap_mode, closed, duration, windows),
+        "envelope": env.to_dict(),
+        "departure": None if departure is None else {**departure.to_dict(), "message": departure.message(fid)},
+        "warnings": sim_warnings,
         "channels": [c.name for c in measured],
     }
     if lon and "CL_trim" in ac.flight_condition and "CD_trim" in ac.flight_condition:
@@ -386,6 +436,90 @@ def simulate_flight(
     return SimResult(measured, jsonable(truth), true_flight)
 
 
+
+
+def _autopilot(mode: str, duration: float, ac: AircraftConfig, tr: Any, lon: bool, t_int: np.ndarray,
+               windows: Sequence[tuple[float, float]], commanded: Mapping[str, np.ndarray],
+               fails: Sequence[Any]) -> tuple[str, Any]:
+    """The autopilot mode in force (``auto`` resolved) and its closed loop (None when off)."""
+    from .autopilot import LONG_FLIGHT_S, ClosedLoop, design_autopilot, engagement
+    from .linear import build_state_space
+    from .nonlinear import airframe
+
+    resolved = mode if mode != "auto" else ("between" if duration > LONG_FLIGHT_S else "off")
+    if resolved == "off":
+        return resolved, None
+    loops = design_autopilot(build_state_space(ac, trim_result=tr), str(ac.path or ac.name))
+    weight = np.ones(t_int.size) if resolved == "on" else engagement(t_int, windows)
+    limits = airframe(ac).limits if lon else {}
+    return resolved, ClosedLoop(loops, weight, dict(commanded), t_int, limits, fails)
+
+
+def _autopilot_truth(requested: str, mode: str, closed: Any, duration: float,
+                     windows: Sequence[tuple[float, float]]) -> dict[str, Any]:
+    """The truth file's ``autopilot``: mode, loops closed, and when they were engaged."""
+    from .autopilot import FADE_S, FREE_RESPONSE_S, LAT_MAX_EXCURSION, LON_MAX_EXCURSION, LONG_FLIGHT_S
+
+    d: dict[str, Any] = {"requested": requested, "mode": mode, "long_flight_s": LONG_FLIGHT_S}
+    if closed is None:
+        d.update(loops=[], engaged_s=[], disengaged_s=[[0.0, duration]],
+                 note=("open loop" if requested == "off" else
+                       f"open loop: a flight of {duration:g} s is not longer than {LONG_FLIGHT_S:g} s"))
+        return d
+    off = [] if mode == "on" else [[a, b] for a, b in windows]
+    on, t0 = [], 0.0
+    for a, b in off:
+        if a > t0:
+            on.append([t0, a])
+        t0 = b
+    if t0 < duration:
+        on.append([t0, duration])
+    d.update(loops=[lp.to_dict() for lp in closed.loops], engaged_s=on, disengaged_s=off,
+             free_response_s=FREE_RESPONSE_S if mode == "between" else 0.0,
+             fade_s=FADE_S if mode == "between" else 0.0,
+             design={"method": "LQR on the linear model about trim, Bryson weights",
+                     "max_excursion": {"longitudinal": LON_MAX_EXCURSION, "lateral": LAT_MAX_EXCURSION},
+                     "units": "deg, deg/s, V fraction of trim, h m, throttle fraction"},
+             note=("engaged between maneuvers; during each maneuver and its free response the command is "
+                   "frozen (open loop), then fades back in" if mode == "between" else
+                   "engaged throughout, also during the maneuvers (closed-loop data)"))
+    return d
+
+
+def _stuck_position(f: SurfaceFailure, actual: Mapping[str, np.ndarray], t: np.ndarray) -> dict[str, float]:
+    """Where each side of a stuck surface stays: its deflection at the failure time (rad)."""
+    k0 = int(np.searchsorted(t, f.t_s - 1e-12))
+    return {s: float(actual[s][min(k0, t.size - 1)]) for s in f.sides}
+
+
+def _before(windows: Sequence[tuple[float, float]], t_s: float | None) -> list[tuple[float, float]]:
+    """``windows`` cut at ``t_s`` (the departure); ``[(0, t_s)]`` when none starts before it."""
+    if t_s is None:
+        return list(windows)
+    cut = [(a, min(b, t_s)) for a, b in windows if a < t_s]
+    return cut or [(0.0, t_s)]
+
+
+def _trim_reference(ac: AircraftConfig, fidelity: str, tr: Any, trim_u: Mapping[str, float],
+                    commanded: Mapping[str, np.ndarray], flight: FlightData, t_step: np.ndarray) -> dict[str, np.ndarray]:
+    """Each channel's trim trajectory on the flight's time base: the same model flown with the trim
+    controls, no input, wind or failure (steady: constant, positions moving at the trim velocity)."""
+    from .linear import simulate_linear
+    from .nonlinear import simulate_nonlinear
+
+    t = flight.time
+    t2 = np.array([0.0, float(t_step[-1])])
+    ctrl = {c: np.full(t_step.size, float(trim_u.get(c, 0.0))) for c in commanded}
+    sim = simulate_nonlinear if fidelity == "nonlinear" else simulate_linear
+    o = sim(ac, t2, ctrl, t_step, trim_result=tr)
+    trim_ctrl = {**{c: float(trim_u.get(c, 0.0)) for c in commanded},
+                 "de": 0.5 * (float(trim_u.get("de_left", 0.0)) + float(trim_u.get("de_right", 0.0)))}
+    rate = {"pos_n": o["vn"][0], "pos_e": o["ve"][0], "pos_d": o["vd"][0], "h": -o["vd"][0]}
+    ref = {}
+    for n in flight.names:
+        v0 = float(o[n][0]) if n in o else trim_ctrl.get(n, 0.0)  # wind: none at trim
+        ref[n] = v0 + float(rate.get(n, 0.0)) * (t - t[0])
+    return ref
 
 
 def _mass_after(ac: AircraftConfig, drops: Sequence[Any]) -> AircraftConfig:

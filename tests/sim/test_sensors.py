@@ -40,10 +40,11 @@ def aircraft(**sensors) -> AircraftConfig:
                           sensors={k: Sensor(tuple(v)) for k, v in sensors.items()})
 
 
-def test_white_noise_sigma_follows_seed000_convention():
+def test_white_noise_sigma_follows_seed000_convention_with_range_scale():
     f = true_flight()
-    meas, err = apply_sensors(f, SensorSpec(noise_level=0.05), None, np.random.default_rng(3))
+    meas, err = apply_sensors(f, SensorSpec(noise_level=0.05, noise_scale="range"), None, np.random.default_rng(3))
     n = f.time.size
+    assert err["noise_scale"] == "range"
     assert set(err["noise_sigma"]) == {"p", "q", "r", "pdot", "qdot", "rdot", "V", "alpha", "beta", "ax", "ay", "az",
                                        "theta", "phi"}
     for name, sig in err["noise_sigma"].items():
@@ -56,6 +57,47 @@ def test_white_noise_sigma_follows_seed000_convention():
     for c in ("de", "da", "dr"):  # none on control deflections
         np.testing.assert_array_equal(meas.values(c), f.values(c))
         assert c not in err["noise_sigma"]
+
+
+def test_excitation_scale_is_rms_excursion_from_trim_over_the_windows():
+    f = true_flight()
+    t = f.time
+    ref = {"V": np.full(t.size, 100.0), "alpha": np.full(t.size, 0.05)}
+    windows = [(10.0, 40.0), (120.0, 150.0)]
+    meas, err = apply_sensors(f, SensorSpec(noise_level=0.05), None, np.random.default_rng(3), reference=ref,
+                              windows=windows)
+    assert err["noise_scale"] == "excitation"
+    inside = ((t >= 10) & (t <= 40)) | ((t >= 120) & (t <= 150))
+    for name, sig in err["noise_sigma"].items():
+        x = f.values(name)
+        x0 = ref[name] if name in ref else x[0]  # no reference: the first sample (a flight starts in trim)
+        assert sig == pytest.approx(0.05 * np.sqrt(np.mean((x - x0)[inside] ** 2)), rel=1e-12), name
+        e = meas.values(name) - x
+        assert abs(e.std(ddof=1) - sig) < 3 * sig / math.sqrt(2 * (t.size - 1)), name
+    # a sinusoid about its trim: RMS = amplitude / sqrt(2), whatever happens outside the windows
+    assert err["noise_sigma"]["alpha"] == pytest.approx(0.05 * 0.02 / math.sqrt(2), rel=0.01)
+    # outside the windows nothing counts: a large excursion there leaves sigma as it was
+    g = true_flight()
+    v = np.array(g.values("V"))
+    v[(t > 60) & (t < 100)] += 80.0  # a "departure" between the windows
+    g2 = FlightData([Channel(c.name, t, v if c.name == "V" else c.values, c.unit) for c in g], g.meta)
+    _, err2 = apply_sensors(g2, SensorSpec(noise_level=0.05), None, np.random.default_rng(3), reference=ref,
+                            windows=windows)
+    assert err2["noise_sigma"]["V"] == err["noise_sigma"]["V"]
+    _, err3 = apply_sensors(g2, SensorSpec(noise_level=0.05, noise_scale="range"), None, np.random.default_rng(3))
+    assert err3["noise_sigma"]["V"] > 10 * err["noise_sigma"]["V"]
+
+
+def test_excitation_scale_without_windows_uses_the_whole_record():
+    f = true_flight(2001)
+    _, err = apply_sensors(f, SensorSpec(noise_level=0.1), None, np.random.default_rng(1), windows=[(5.0, 5.001)])
+    q = f.values("q")
+    assert err["noise_sigma"]["q"] == pytest.approx(0.1 * np.sqrt(np.mean((q - q[0]) ** 2)), rel=1e-12)
+    with pytest.raises(ConfigError, match="noise_scale"):
+        SensorSpec.from_dict({"noise_scale": "peak"})
+    with pytest.raises(ConfigError, match="noise_scale"):
+        apply_sensors(f, SensorSpec(noise_level=0.1, noise_scale="peak"), None, 1)
+    assert SensorSpec.from_dict({"noise_scale": "range"}).to_dict()["noise_scale"] == "range"
 
 
 def test_same_seed_same_output_and_streams_are_per_channel():

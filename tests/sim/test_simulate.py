@@ -52,15 +52,34 @@ def test_flight_is_canonical_si_and_uniform(f4_noisy) -> None:
     assert np.median(f.values("az")) == pytest.approx(-9.8, abs=0.2)
 
 
-def test_noise_statistics_follow_seed000_convention(f4_noisy) -> None:
+def test_noise_is_scaled_from_the_excitation_about_trim(f4_noisy) -> None:
     true, meas = f4_noisy.true_flight, f4_noisy.flight
-    # control deflections carry no noise; states carry sigma = level (max - min)/3 (at the vane: lever arm)
+    ie = f4_noisy.truth["instrument_errors"]
+    # control deflections carry no noise; states carry sigma = level x RMS excursion from trim over the
+    # maneuvers and their 3 s free response (doublets at 1-3 s and 4-6 s: one window, 1 s to the end)
     assert np.array_equal(true.values("de"), meas.values("de"))
-    for n in ("q", "theta", "V"):
-        sigma = 0.05 * np.ptp(true.values(n)) / 3
-        assert f4_noisy.truth["instrument_errors"]["noise_sigma"][n] == pytest.approx(sigma, rel=1e-6)
+    assert ie["noise_scale"] == "excitation" and ie["excitation_windows_s"] == [[1.0, 8.0]]
+    t = true.time
+    inside = t >= 1.0
+    trim = f4_noisy.truth["flight_condition"]["trim"]
+    for n, x0 in (("q", 0.0), ("theta", trim["theta_rad"]), ("p", 0.0)):
+        sigma = 0.05 * np.sqrt(np.mean((true.values(n)[inside] - x0) ** 2))
+        assert ie["noise_sigma"][n] == pytest.approx(sigma, rel=1e-9), n
         resid = meas.values(n) - true.values(n)
         assert np.std(resid) == pytest.approx(sigma, rel=0.12)  # 401 samples: ±3.5 sigma of the estimate
+    # the pitot is away from the CG (lever arm): its airspeed is referred to the trim airspeed
+    V0 = f4_noisy.truth["flight_condition"]["V_mps"]
+    assert ie["noise_sigma"]["V"] == pytest.approx(0.05 * np.sqrt(np.mean((true.values("V")[inside] - V0) ** 2)),
+                                                   rel=0.05)
+
+
+def test_seed000_range_noise_stays_available() -> None:
+    spec = SensorSpec(noise_level=0.05, noise_scale="range", lever_arms=False)
+    r = simulate_flight("f4", SPEC, 8.0, dt=0.02, noise=spec, seed=7, fidelity="linear")
+    for n in ("q", "theta", "V"):
+        sigma = 0.05 * np.ptp(r.true_flight.values(n)) / 3
+        assert r.truth["instrument_errors"]["noise_sigma"][n] == pytest.approx(sigma, rel=1e-12)
+    assert r.truth["noise"]["noise_scale"] == "range"
 
 
 def test_same_seed_same_numbers_other_seed_other_noise() -> None:
