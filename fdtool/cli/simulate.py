@@ -54,11 +54,14 @@ def _turbulence(text: str | None) -> str | float | None:
               help="6-DOF nonlinear or linear state-space dynamics.")
 @click.option("--turbulence", default=None, help="Dryden turbulence: light, moderate, severe or sigma_w (m/s).")
 @click.option("--failure", "failure", default="", help="Failures: 'de_left:stuck@30,pos=2,eff=0.33' (s, deg).")
+@click.option("--autopilot", type=click.Choice(["auto", "off", "between", "on"]), default="auto", show_default=True,
+              help="Trim-holding autopilot: between maneuvers (disengaged during each maneuver and its free "
+                   "response), on throughout, or off; auto = between for flights longer than 120 s.")
 @click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False, path_type=str),
               help="Log file to write (the truth goes to FILE.truth.json).")
 @click.option("--overwrite", is_flag=True, help="Replace existing outputs.")
 def simulate_cmd(aircraft: str, input_spec: str, noise: str | None, sensors: str | None, seed: int, duration: float, rate: float,
-                 fmt: str | None, fidelity: str, turbulence: str | None, failure: str, output: str,
+                 fmt: str | None, fidelity: str, turbulence: str | None, failure: str, autopilot: str, output: str,
                  overwrite: bool) -> None:
     """Simulate a flight of a reference aircraft and write FILE with FILE.truth.json (the known truth)."""
     from ..sim.simulate import simulate_to_file
@@ -70,7 +73,7 @@ def simulate_cmd(aircraft: str, input_spec: str, noise: str | None, sensors: str
         output, aircraft, input_spec or None, duration, format=fmt, overwrite=overwrite,
         sensors=sensors, dt=1.0 / rate, fidelity=fidelity,
         noise=None if noise is None else _noise_level(noise), seed=seed, failures=failure,
-        turbulence=_turbulence(turbulence),
+        turbulence=_turbulence(turbulence), autopilot=autopilot,
     )
     f = result.flight
     t = result.truth
@@ -83,4 +86,9 @@ def simulate_cmd(aircraft: str, input_spec: str, noise: str | None, sensors: str
         click.echo(f"  {m['kind']:<9} {m['axis']:<12} {m['t_start']:7.2f}-{m['t_end']:7.2f} s  {','.join(m['channels'])}")
     for fl in t["failures"]:
         click.echo(f"  failure: {fl['surface']} {fl['kind']} at {fl['t_s']:g} s, effectiveness {fl['effectiveness']:g}")
+    ap = t["autopilot"]
+    loops = "; ".join(f"{lp['axis']} ({', '.join(lp['controls'])})" for lp in ap["loops"])
+    click.echo(f"autopilot: {ap['mode']}" + (f": {loops}" if loops else f" ({ap['note']})"))
+    if t["departure"] is not None:  # also warned (DataQualityWarning) as it happened
+        click.echo(f"DEPARTED at {t['departure']['t_s']:.2f} s: the truth holds only before that time")
     click.echo(f"wrote {log} and {truth}")

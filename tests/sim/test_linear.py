@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from fdtool.errors import DataQualityWarning
 from fdtool.sim.linear import build_state_space, discretize, simulate_linear_states
 from fdtool.sim.models import reference_config
 from fdtool.sim.simulate import simulate_flight
@@ -70,8 +71,10 @@ def test_large_inputs_show_the_nonlinearity() -> None:
     """A 10 deg aileron doublet: the nonlinear kinematics depart from the linear model (the test can fail)."""
     kw = dict(duration_s=8.0, dt=0.02, noise=0.0, seed=0)
     spec = "da:doublet@1,width=2,amp=10"
-    nl = simulate_flight("aerosonde", spec, fidelity="nonlinear", **kw).true_flight
-    li = simulate_flight("aerosonde", spec, fidelity="linear", **kw).true_flight
+    with pytest.warns(DataQualityWarning, match="bank angle"):  # it also rolls past the envelope's 60 deg
+        nl = simulate_flight("aerosonde", spec, fidelity="nonlinear", **kw).true_flight
+    with pytest.warns(DataQualityWarning, match="bank angle"):
+        li = simulate_flight("aerosonde", spec, fidelity="linear", **kw).true_flight
     a, b = nl.values("theta"), li.values("theta")
     assert np.max(np.abs(a - b)) > 0.02 * np.max(np.abs(nl.values("phi")))
 

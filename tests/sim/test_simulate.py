@@ -188,6 +188,7 @@ def test_cli_refuses_to_overwrite(tmp_path) -> None:
     (["--input", "de:doublet@x"], "start time"),
     (["--turbulence", "stormy"], "--turbulence"),
     (["--rate", "0"], "--rate"),
+    (["--autopilot", "always"], "--autopilot"),
 ])
 def test_cli_bad_input_one_line_exit_2(extra, match, tmp_path) -> None:
     r = _run([*CLI, *extra, "-o", "f.csv"], tmp_path)
@@ -195,6 +196,22 @@ def test_cli_bad_input_one_line_exit_2(extra, match, tmp_path) -> None:
     assert match in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_cli_departure_is_warned_and_stated_and_the_autopilot_holds(tmp_path) -> None:
+    base = ["simulate", "--aircraft", F4, "--input", "de:doublet@5,width=1,amp=0.5", "--duration", "250",
+            "--rate", "10", "--fidelity", "linear"]
+    r = _run([*base, "--autopilot", "off", "-o", "open.csv"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "fdtool: warning: open: simulated flight left its flight condition at t = " in r.stderr
+    assert "DEPARTED at" in r.stdout and "autopilot: off" in r.stdout
+    truth = json.loads((tmp_path / "open.csv.truth.json").read_text())
+    assert truth["departure"]["channel"] == "V" and truth["warnings"] == [truth["departure"]["message"]]
+    r = _run([*base, "-o", "held.csv"], tmp_path)  # auto: 250 s is a long flight
+    assert r.returncode == 0 and "warning" not in r.stderr, r.stderr
+    assert "autopilot: between: longitudinal (de, throttle); lateral (da, dr)" in r.stdout
+    truth = json.loads((tmp_path / "held.csv.truth.json").read_text())
+    assert truth["departure"] is None and truth["autopilot"]["disengaged_s"] == [[5.0, 10.0]]
 
 
 def test_cli_unknown_suffix_needs_format(tmp_path) -> None:
