@@ -29,7 +29,8 @@ from scipy import fft as sfft
 
 from ..errors import ConfigError, EstimationError
 
-__all__ = ["fourier_transform", "assemble_transform", "quadrature_weights", "METHODS", "END_CORRECTIONS"]
+__all__ = ["fourier_transform", "assemble_transform", "quadrature_weights", "discrete_sum", "end_correction_name",
+           "METHODS", "END_CORRECTIONS"]
 
 METHODS = ("chirpz", "direct")
 END_CORRECTIONS = ("cubic", "trapezoid", "none", "zoh")
@@ -123,7 +124,8 @@ def _trapezoid_weights(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return W, alpha
 
 
-def _end_correction_name(end_correction: bool | str) -> str:
+def end_correction_name(end_correction: bool | str) -> str:
+    """The end correction's name for an ``end_correction`` option (True, False or a name of :data:`END_CORRECTIONS`)."""
     if end_correction is True:
         return "cubic"
     if end_correction is False or end_correction is None:
@@ -184,7 +186,7 @@ def _chirpz_plan(n: int, m: int, theta0: float, d: float) -> _ChirpZ:
     return _ChirpZ(pre, kernel, _chirp(-half * k * k), size)
 
 
-def _discrete_sum(x: np.ndarray, theta: np.ndarray, method: str) -> np.ndarray:
+def discrete_sum(x: np.ndarray, theta: np.ndarray, method: str) -> np.ndarray:
     """``S_k = Σ_n x_n e^{−jθ_k n}`` for the columns of ``x`` (N, p) -> (M, p)."""
     n = x.shape[0]
     if method == "chirpz" and theta.size >= 2 and _is_uniform(theta):
@@ -241,7 +243,7 @@ def fourier_transform(x: np.ndarray | Sequence[float], dt: float, freqs_hz: np.n
     """
     if method not in METHODS:
         raise ConfigError(f"fourier_transform: method must be one of {METHODS}, got {method!r}")
-    corr = _end_correction_name(end_correction)
+    corr = end_correction_name(end_correction)
     arr = np.asarray(x, dtype=np.float64)
     one_d = arr.ndim == 1
     if arr.ndim not in (1, 2):
@@ -262,7 +264,7 @@ def fourier_transform(x: np.ndarray | Sequence[float], dt: float, freqs_hz: np.n
         raise EstimationError("fourier_transform: x contains NaN or infinite samples")
 
     theta = 2.0 * np.pi * f * dt
-    s = _discrete_sum(arr, theta, method)  # (M, p)
+    s = discrete_sum(arr, theta, method)  # (M, p)
     out = assemble_transform(s, arr[:4], arr[::-1][:4], n, theta, dt, corr)
     return out[:, 0] if one_d else out
 
