@@ -42,7 +42,10 @@ from fdtool.aircraft import load_aircraft  # noqa: E402
 from fdtool.errors import DataQualityWarning  # noqa: E402
 from fdtool.sim.simulate import simulate_flight  # noqa: E402
 
-AMPLITUDE_DEG = {"f4": {"de": 0.5, "da": 1.5, "dr": 1.5}, "aerosonde": {"de": 2.0, "da": 3.0, "dr": 3.0},
+# Input amplitudes (deg).  The Aerosonde's elevator is 1.5 deg: a 2 deg 3-2-1-1 alone takes the 25 m/s
+# UAV 5.1 % off its trim airspeed inside the maneuver, with or without the autopilot (which is disengaged
+# during maneuvers by design), i.e. out of the small-perturbation range a flight-test card keeps to.
+AMPLITUDE_DEG = {"f4": {"de": 0.5, "da": 1.5, "dr": 1.5}, "aerosonde": {"de": 1.5, "da": 3.0, "dr": 3.0},
                  "b747": {"da": 2.0, "dr": 3.0}}
 #: the f4_doublets sample flight (scripts/make_sample_data.py)
 F4_DOUBLETS = ("de:doublet@3,width=1,amp=0.5;de:3211@12,dt=0.5,amp=0.5;de:doublet@24,width=0.7,amp=0.5;"
