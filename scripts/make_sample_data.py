@@ -57,10 +57,16 @@ FLIGHTS: dict[str, tuple[str, dict[str, Any]]] = {
 
 def make(name: str, out_dir: Path = REPO / "sample_data") -> tuple[Path, Path]:
     """Write sample flight ``name`` (and its truth file) into ``out_dir``; return both paths."""
+    from fdtool.sim.sensors import SensorSpec
     from fdtool.sim.simulate import simulate_to_file
 
     file_name, kw = FLIGHTS[name]
     args = dict(kw)
+    # The sample flights keep seed 000's noise convention (sigma = level x range / 3 over the
+    # record, as sample_data/README.md says): the simulator's default became the trim-relative
+    # excitation, and these short flights stay near trim, so both give similar noise, but the
+    # bundled files, their baselines and the studies made on them stay the same bytes.
+    args["noise"] = SensorSpec(noise_level=args["noise"], noise_scale="range")
     aircraft = REPO / "configs" / f"{args.pop('aircraft')}.toml"
     inputs = args.pop("inputs")
     duration = args.pop("duration_s")
