@@ -49,13 +49,16 @@ TARGETS = ("Cn_r", "CY_beta")
 def sensor_spec(aircraft: Any) -> Any:
     """White sensor noise of fixed size per channel (that of a 5 % flight of today's maneuvers), no lever arms.
 
-    The seed 000 convention scales the noise with each flight's own range, which would
-    give a bigger new maneuver more noise; real sensors have a fixed noise.
+    The simulator's noise conventions scale the noise with each flight's own range (seed
+    000) or excitation, which would give a bigger new maneuver more noise; real sensors
+    have a fixed noise.  The sizes are taken once, from today's maneuvers under seed 000's
+    range convention (the figures in benchmarks/README.md were measured with them).
     """
     from fdtool.sim import simulate_flight
     from fdtool.sim.sensors import SensorSpec
 
-    ref = simulate_flight(aircraft, TODAY, TODAY_S, noise=0.05, seed=10_000)
+    ref = simulate_flight(aircraft, TODAY, TODAY_S, noise=SensorSpec(noise_level=0.05, noise_scale="range"),
+                          seed=10_000)
     sig = ref.truth["instrument_errors"]["noise_sigma"]
     return SensorSpec(noise_level=0.0, lever_arms=False, colored={k: (float(v), 1e-5) for k, v in sig.items() if v > 0})
 
