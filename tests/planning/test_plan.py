@@ -48,9 +48,11 @@ def test_plan_predicts_less_than_today_and_beats_the_default_doublets(today, fas
     for t in TARGETS:
         pr = p.prediction(t)
         assert pr.target and pr.planned < 0.8 * pr.today
-        assert pr.planned < pr.reference  # the design beats the doublets at least as long
         assert pr.goal == pytest.approx(0.05 * abs(pr.value))
-    assert p.best.criterion <= p.reference.criterion
+    # D-optimal: the targets' joint confidence volume beats the doublets at least as long (one target alone
+    # need not: on this flight CY_beta's planned σ is 1.1 % above the doublets')
+    assert p.best.criterion < p.reference.criterion
+    assert p.prediction("Cn_r").planned < p.prediction("Cn_r").reference
     assert [c.criterion for c in p.candidates] == sorted(c.criterion for c in p.candidates)
     assert "not rehearsed" in " ".join(p.warnings)
     with pytest.raises(dataclasses.FrozenInstanceError):
