@@ -21,12 +21,18 @@ FAST = {"compat.enabled": False, "report.figures": False}
 
 def _simulate(folder: Path, n: int) -> list[Path]:
     from fdtool.io import write
+    from fdtool.sim.sensors import SensorSpec
     from fdtool.sim.simulate import simulate_flight
 
+    # seed 000's range noise convention, as these flights were made before the simulator's default
+    # became the trim-relative excitation: with it one of the 19 aileron doublets (seed 111) rates
+    # poor and its flight has fewer parameters, which the one-row-per-parameter check below would
+    # take for a campaign-table fault
+    noise = SensorSpec(noise_level=0.03, noise_scale="range")
     spec = "de:doublet@2,width=1,amp=2;da:doublet@8,width=1,amp=3;dr:doublet@13,width=1,amp=3"
     out = []
     for i in range(n):
-        r = simulate_flight(CFG, spec, 18.0, dt=0.04, fidelity="linear", noise=0.03, seed=100 + i,
+        r = simulate_flight(CFG, spec, 18.0, dt=0.04, fidelity="linear", noise=noise, seed=100 + i,
                             flight_id=f"camp_{i:02d}")
         out.append(write(r.flight, folder / f"camp_{i:02d}.csv"))
     return out
