@@ -1,0 +1,157 @@
+"""Results of the model-based estimators (output error, frequency-domain output error, transfer functions).
+
+They are ordinary :class:`~fdtool.estimation.results.EstimationResult` objects whose
+table is a :class:`ModelDerivativeTable` — a :class:`DerivativeTable` with the
+reference analysis's name of each parameter beside fdtool's (``recipe_name``
+column of ``to_frame()`` and of ``derivatives.csv``) — and whose
+``extra["model_fit"]`` is a frozen :class:`ModelFitExtra` with what the
+regression methods do not have: the residual covariance, the convergence history,
+both standard errors, the parameter correlation matrix and the residual whiteness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .results import DerivativeTable
+from .whiteness import Whiteness
+
+
+@dataclass(frozen=True)
+class ModelDerivativeTable(DerivativeTable):
+    """A :class:`DerivativeTable` with the reference names of the parameters.
+
+    Attributes
+    ----------
+    recipe_names : tuple of str
+        The name a reference analysis (the recipe, SIDPAC, FVSysID) uses for each
+        parameter; empty strings where it has none.
+    """
+
+    recipe_names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        rn = tuple(self.recipe_names) if self.recipe_names else ("",) * len(self.names)
+        if len(rn) != len(self.names):
+            raise ValueError("ModelDerivativeTable.recipe_names must match names")
+        object.__setattr__(self, "recipe_names", rn)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The table of :meth:`DerivativeTable.to_frame` with ``recipe_name`` after ``parameter``."""
+        df = super().to_frame()
+        df.insert(df.columns.get_loc("parameter") + 1, "recipe_name", list(self.recipe_names))
+        return df
+
+
+@dataclass(frozen=True)
+class ModelFitExtra:
+    """Method-specific results of a model-based fit (``EstimationResult.extra["model_fit"]``).
+
+    Attributes
+    ----------
+    outputs : tuple of str
+        Fitted outputs (columns of ``measured``/``modelled``).
+    output_units : tuple of str
+    R : numpy.ndarray
+        Residual (measurement-noise) covariance at the optimum, output units squared.
+    stderr_crb, stderr_colored : numpy.ndarray
+        Cramér–Rao and coloured-residual corrected standard errors of the table's
+        parameters (before the table's floor; NaN where not available).
+    correlation : numpy.ndarray
+        Parameter correlation matrix (Cramér–Rao).
+    history : tuple of dict
+        Convergence history (iteration, cost, det_R, max_step_sigma, halvings, lambda, theta).
+    converged : bool
+    iterations : int
+    message : str
+        Why the search stopped.
+    whiteness : tuple of Whiteness
+        Residual whiteness per output (time domain).
+    at_bounds : tuple of str
+        Parameters left on a bound.
+    fixed : mapping of str to float
+        Parameters held at their values.
+    model : mapping
+        The model's description (:meth:`DynamicModel.to_dict`).
+    settings : mapping
+        The estimator settings used.
+    initial_states : tuple of mapping
+        x(0) of every maneuver (state → value), estimated or fixed.
+    full_parameters : tuple of numpy.ndarray
+        The model's whole parameter vector per maneuver (free and fixed, own biases
+        included): what a prediction of that maneuver needs.
+    """
+
+    outputs: tuple[str, ...]
+    output_units: tuple[str, ...]
+    R: np.ndarray
+    stderr_crb: np.ndarray
+    stderr_colored: np.ndarray
+    correlation: np.ndarray
+    history: tuple[Mapping[str, Any], ...] = ()
+    converged: bool = True
+    iterations: int = 0
+    message: str = ""
+    whiteness: tuple[Whiteness, ...] = ()
+    at_bounds: tuple[str, ...] = ()
+    fixed: Mapping[str, float] = field(default_factory=dict)
+    model: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+    initial_states: tuple[Mapping[str, float], ...] = ()
+    full_parameters: tuple[np.ndarray, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "outputs": list(self.outputs), "output_units": list(self.output_units),
+            "R": np.asarray(self.R).tolist(), "stderr_crb": np.asarray(self.stderr_crb).tolist(),
+            "stderr_colored": np.asarray(self.stderr_colored).tolist(),
+            "correlation": np.asarray(self.correlation).tolist(),
+            "history": [dict(h) for h in self.history], "converged": self.converged, "iterations": self.iterations,
+            "message": self.message, "whiteness": [w.to_dict() for w in self.whiteness],
+            "at_bounds": list(self.at_bounds), "fixed": dict(self.fixed), "model": dict(self.model),
+            "settings": dict(self.settings), "initial_states": [dict(x) for x in self.initial_states],
+        }
+
+
+def stderr_table(names: Sequence[str], values: np.ndarray, cov_crb: np.ndarray, cov_colored: np.ndarray | None,
+                 cov_type: str, confidence: float, dof: int, method: str, units: Sequence[str], model: str,
+                 recipe_names: Sequence[str]) -> tuple[ModelDerivativeTable, np.ndarray, np.ndarray]:
+    """The table of a fit, choosing the covariance (``cov_type``) and flooring the corrected one.
+
+    The coloured-residual correction estimates a variance from the residuals'
+    autocorrelation; on short records that estimate is itself noisy and can fall
+    below the Cramér–Rao bound, which is sampling error (no estimator beats the
+    bound).  With ``cov_type = "colored"`` each standard error is therefore
+    max(corrected, Cramér–Rao), the covariance scaled to match; the raw values are
+    returned for ``extra``.
+
+    Returns
+    -------
+    (ModelDerivativeTable, numpy.ndarray, numpy.ndarray)
+        The table, the Cramér–Rao and the raw corrected standard errors.
+    """
+    se_crb = np.sqrt(np.clip(np.diag(cov_crb), 0.0, None))
+    se_crb = np.where(np.isnan(np.diag(cov_crb)), np.nan, se_crb)
+    if cov_colored is not None:
+        se_col = np.sqrt(np.clip(np.diag(cov_colored), 0.0, None))
+        se_col = np.where(np.isnan(np.diag(cov_colored)), np.nan, se_col)
+    else:
+        se_col = np.full(len(names), np.nan)
+    if cov_type == "colored" and cov_colored is not None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.where(se_col > 0, np.maximum(se_col, se_crb) / se_col, 1.0)
+        k = np.where(np.isfinite(k), k, 1.0)
+        cov = cov_colored * np.outer(k, k)
+        se = np.fmax(se_col, se_crb)
+        used = "colored"
+    else:
+        cov, se, used = cov_crb, se_crb, "conventional"
+    table = ModelDerivativeTable(tuple(names), values, se, se_crb, cov, int(dof), confidence, method, used,
+                                 tuple(units), model, tuple(recipe_names))
+    return table, se_crb, se_col
