@@ -194,7 +194,9 @@ class EstimationSettings:
     Attributes
     ----------
     methods : tuple of str
-        ``ee`` (time-domain equation error) and/or ``fd`` (frequency-domain regression).
+        ``ee`` (time-domain equation error), ``fd`` (frequency-domain regression), and the
+        model-based ``oe`` (output error), ``fdoe`` (frequency-domain output error), ``tf``
+        (transfer-function fit) of the dynamic ``model``.
     confidence : float
         Confidence level of the intervals.
     cov_type : str
@@ -214,6 +216,10 @@ class EstimationSettings:
         Smooth the measured states that enter as regressors (α, β, V, p, q, r) over
         each segment before the fit (SIDPAC practice): least squares takes regressors
         as exact, and their measurement noise would bias the estimates.
+    model : str
+        Dynamic model of the model-based methods: a ``[dynamics.<name>]`` table of the
+        aircraft config (``"hfb320_oem"``) or a model file (``"models.toml"``,
+        ``"models.toml:name"``); see :mod:`fdtool.dynamics.config`.
     free_response_s : float
         Estimation window, s: each *detected* maneuver is fitted up to this long past
         the end of its input, so that the free response (the decaying motion with the
@@ -239,6 +245,7 @@ class EstimationSettings:
     smoothing: str = "fourier"
     smooth_regressors: bool = True
     free_response_s: float = 3.0
+    model: str = ""
 
 
 @dataclass(frozen=True)

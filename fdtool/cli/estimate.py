@@ -9,11 +9,13 @@ from .options import InputError, segment_option
 
 
 @click.command("estimate")
-@click.argument("log", type=click.Path(path_type=str))
+@click.argument("log", nargs=-1, required=True, type=click.Path(path_type=str))
 @click.option("--aircraft", required=True, type=click.Path(path_type=str),
               help="Aircraft config (TOML): geometry, mass, inertia, channel map, optional [models].")
-@click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
-              help="Equation error (time domain), frequency domain, or both (default: settings, ee+fd).")
+@click.option("--method", type=click.Choice(["ee", "fd", "both", "oe", "fdoe", "tf"]), default=None,
+              help="Equation error (time domain), frequency domain, or both (default: settings, ee+fd); "
+                   "oe, fdoe, tf: output error, frequency-domain output error, transfer function of the "
+                   "dynamic model estimation.model names.")
 @segment_option
 @click.option("--settings", "settings_file", type=click.Path(path_type=str), default=None,
               help="Settings TOML ([estimation], [resample], [maneuvers]).")
@@ -25,10 +27,13 @@ from .options import InputError, segment_option
 @click.option("--no-figures", is_flag=True, help="Do not write the PNG plots.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing output folder.")
 @click.pass_context
-def estimate_cmd(ctx: click.Context, log: str, aircraft: str, method: str | None,
+def estimate_cmd(ctx: click.Context, log: tuple[str, ...], aircraft: str, method: str | None,
                  segment: tuple[tuple[float, float], ...], settings_file: str | None, sets: tuple[str, ...],
                  rate_hz: float | None, out_dir: str, no_figures: bool, overwrite: bool) -> None:
-    """Estimate the derivatives of LOG on its maneuvers (detected, or --segment) and write them to OUT."""
+    """Estimate the derivatives of LOG on its maneuvers (detected, or --segment) and write them to OUT.
+
+    Several LOG files are read as the records of one analysis, end to end on one time axis.
+    """
     from ..estimation.api import estimate_file
     from ..settings import Settings
     from .identify import parse_sets
@@ -38,7 +43,8 @@ def estimate_cmd(ctx: click.Context, log: str, aircraft: str, method: str | None
     methods = None if method is None else (("ee", "fd") if method == "both" else (method,))
     try:
         settings = Settings.from_toml(settings_file, overrides=parse_sets(sets))
-        run = estimate_file(log, aircraft, out_dir, settings=settings, segments=segment, methods=methods,
+        run = estimate_file(log[0] if len(log) == 1 else list(log), aircraft, out_dir, settings=settings,
+                            segments=segment, methods=methods,
                             rate_hz=rate_hz, overwrite=overwrite, figures=not no_figures)
     except FdtoolError as e:
         if (ctx.obj or {}).get("debug"):

@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "simulate": "fdtool.cli.simulate:simulate_cmd",
     "maneuvers": "fdtool.cli.maneuvers:maneuvers_cmd",
     "estimate": "fdtool.cli.estimate:estimate_cmd",
+    "freqresp": "fdtool.cli.freqresp:freqresp_cmd",
 }
 
 

@@ -48,9 +48,13 @@ _AXIS_RATES = {"longitudinal": ("q",), "lateral": ("p", "r")}
 
 def check_settings(settings: EstimationSettings) -> None:
     """Raise :class:`ConfigError` naming the first bad ``[estimation]`` setting."""
-    bad = [m for m in settings.methods if m not in ("ee", "fd")]
+    bad = [m for m in settings.methods if m not in ("ee", "fd", "oe", "fdoe", "tf")]
     if bad or not settings.methods:
-        raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee' and/or 'fd'")
+        raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee', 'fd', 'oe', 'fdoe' and/or 'tf'")
+    model_based = [m for m in settings.methods if m in ("oe", "fdoe", "tf")]
+    if model_based and not settings.model:
+        raise ConfigError(f"estimation.methods {model_based} need estimation.model (a [dynamics.<name>] table of the "
+                          f"aircraft config, or a model file)")
     if settings.cov_type not in ("colored", "conventional"):
         raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
     if not 0.0 < settings.confidence < 1.0:
@@ -431,6 +435,11 @@ def estimate(
         raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
                               "find some")
     windows = estimation_ranges(flight, segments, settings)
+    if not any(m in settings.methods for m in ("ee", "fd")):
+        # model-based methods only: no coefficients, no regression (fdtool.estimation.model_api)
+        from .model_api import estimate_model_based
+
+        return estimate_model_based(flight, aircraft, windows, settings, on_result=on_result)
     datas = segment_coefficients(flight, aircraft, windows, settings.smoothing,
                                  smooth_regressors=settings.smooth_regressors)
     seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
@@ -480,6 +489,12 @@ def estimate(
                 on_result(r)
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
+    if any(m in settings.methods for m in ("oe", "fdoe", "tf")):
+        from .model_api import estimate_model_based
+
+        # the model-based fits start from the equation-error estimates of the parameters they share
+        results += estimate_model_based(flight, aircraft, windows, settings,
+                                        previous=[r for r in results if r.method == "ee"], on_result=on_result)
     return results
 
 
@@ -535,6 +550,9 @@ def _model_entry(r: EstimationResult) -> dict[str, Any]:
     if r.correlation is not None and len(r.regressors):
         d["regressor_correlation"] = {"regressors": list(r.regressors), "matrix": np.asarray(r.correlation).tolist()}
     d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
+    for key in ("model_fit", "cifer"):  # the model-based methods' typed extras
+        if hasattr((r.extra or {}).get(key), "to_dict"):
+            d[key] = r.extra[key].to_dict()
     return d
 
 
@@ -553,8 +571,9 @@ def estimate_file(
 
     Parameters
     ----------
-    path : str or Path
-        Flight log (any format :func:`fdtool.read` knows).
+    path : str, Path or sequence of them
+        Flight log (any format :func:`fdtool.read` knows); several files are read as the
+        records of one analysis (:func:`fdtool.io.read_records`: end to end on one time axis).
     aircraft : str, Path or AircraftConfig
         Aircraft config.
     out_dir : str or Path
@@ -600,18 +619,27 @@ def estimate_file(
     if out.exists() and not overwrite:
         raise ConfigError(f"{out} exists; use --overwrite to replace it")
     ac = load_aircraft(aircraft)
-    p = Path(path)
-    if not p.exists():
-        raise ReaderError(f"{p}: no such file")
-    raw = read(p)
+    paths = [Path(x) for x in path] if isinstance(path, (list, tuple)) else [Path(path)]
+    for p in paths:
+        if not p.exists():
+            raise ReaderError(f"{p}: no such file")
+    p = paths[0]
+    if len(paths) > 1:
+        from ..io import read_records
+
+        raw = read_records(paths)
+    else:
+        raw = read(p)
     mapped = apply_mapping(raw, ac)
-    for need in ("p", "q", "r"):
+    regression = any(m in settings.estimation.methods for m in ("ee", "fd"))
+    for need in ("p", "q", "r") if regression else ():
         if need not in mapped:
             raise EstimationError(f"{p}: no {need!r} channel after mapping with {ac.path or ac.name} "
                                   f"(the moment equations need body rates)")
     rate = rate_hz if rate_hz and rate_hz > 0 else settings.resample.rate_hz
     if not rate or rate <= 0:
-        rate = float(round(min(max(mapped[c].rate_hz for c in ("p", "q", "r")), settings.resample.max_rate_hz), 6))
+        rates = [mapped[c].rate_hz for c in ("p", "q", "r") if c in mapped] or [c.rate_hz for c in mapped]
+        rate = float(round(min(max(rates), settings.resample.max_rate_hz), 6))
     flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
     segs: list[Any] = list(segments) or [tuple(s) for s in settings.maneuvers.segments]
     if segs:
@@ -637,7 +665,8 @@ def estimate_file(
 
     frame = results_frame(results)
     doc = {
-        "provenance": {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
+        "provenance": {"fdtool_version": __version__, "input": str(p) if len(paths) == 1 else [str(x) for x in paths],
+                       "input_sha256": raw.meta.get("sha256"),
                        "aircraft": ac.name, "settings_hash": settings.hash(), "rate_hz": rate,
                        "segments": [list(segment_range(s)) for s in segs]},
         "models": [_model_entry(r) for r in results],
@@ -652,9 +681,15 @@ def estimate_file(
             import matplotlib.pyplot as plt
 
             from ..plotting.estimation import plot_estimates, plot_fit, plot_residuals
+            from ..plotting.freqresp import model_fit_figures
 
             dpi = settings.report.dpi
             for r in results:
+                if "model_fit" in (r.extra or {}):  # oe, fdoe, tf: their own figures
+                    for suffix, fig in model_fit_figures(r):
+                        fig.savefig(tmp / f"{r.model}_{r.method}_{suffix}.png", dpi=dpi)
+                        plt.close(fig)
+                    continue
                 for suffix, fn in (("fit", plot_fit), ("residuals", plot_residuals)):
                     fig = fn(r)
                     fig.savefig(tmp / f"{r.model}_{r.method}_{suffix}.png", dpi=dpi)

@@ -135,7 +135,9 @@ def maneuvers_from_flight(flight: Any, model: DynamicModel, ranges: Sequence[tup
                               f"that model {model.name!r} needs")
     out = []
     for t0, t1 in ranges:
-        seg = flight.slice(t0, t1)
+        # a hair of slack: a range ending on the last sample's time (60.04 s) must keep that sample
+        # although the grid puts it at 60.040000000000006 s
+        seg = flight.slice(t0 - 1e-6, t1 + 1e-6)
         t = np.asarray(seg.time, dtype=float)
         out.append(Maneuver.from_signals(model, t, {c: seg.values(c) for c in (*model.inputs, *model.outputs)},
                                          name=f"{t0:.2f}-{t1:.2f} s"))

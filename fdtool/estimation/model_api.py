@@ -1,0 +1,145 @@
+"""The model-based methods of :func:`fdtool.estimation.estimate`: ``oe``, ``fdoe``, ``tf``.
+
+``estimate(..., settings)`` hands the methods that need a dynamic model here:
+
+* ``oe`` — time-domain output error (:func:`fdtool.estimation.output_error.fit_output_error`)
+  of the model ``settings.model`` names (a ``[dynamics.<name>]`` table of the aircraft
+  config, or ``file.toml[:name]``), on every segment together;
+* ``fdoe`` — frequency-domain output error of a linear model
+  (:func:`fdtool.estimation.transfer.fit_frequency_output_error`);
+* ``tf`` — the same fit of a transfer-function model (low-order equivalent system with
+  its equivalent time delay).
+
+Estimator settings come from the model's ``[fit]`` table over the ``[estimation]``
+section's ``confidence`` and ``cov_type`` (and, for the frequency domain, its
+``freq_min_hz``/``freq_max_hz``/``freq_step_hz``): the model's table is the more
+specific, as a recipe's set-up belongs with its model.  When equation-error results
+of the same flight are given, the output-error fit starts from their estimates of the
+parameters both name (the usual practice: Jategaonkar 2015 §4.15).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError, EstimationError
+from ..settings import EstimationSettings
+from .results import EstimationResult, is_bias_parameter
+
+#: methods that need ``settings.model``
+MODEL_METHODS = ("oe", "fdoe", "tf")
+
+
+def start_values(model: Any, previous: Sequence[EstimationResult]) -> dict[str, float]:
+    """Estimates of earlier (equation-error) results for the model's free, non-bias parameters of the same name."""
+    out: dict[str, float] = {}
+    names = {p.name for p in model.parameters if p.free and not p.bias}
+    for r in previous:
+        for n, v in zip(r.table.names, r.table.values):
+            if n in names and not is_bias_parameter(n) and np.isfinite(v):
+                out[n] = float(v)
+    return out
+
+
+def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[float, float]],
+                         settings: EstimationSettings, previous: Sequence[EstimationResult] = (),
+                         on_result: Callable[[EstimationResult], None] | None = None) -> list[EstimationResult]:
+    """Fit ``settings.model`` by each model-based method of ``settings.methods``.
+
+    Parameters
+    ----------
+    flight : FlightData
+        Uniform canonical flight.
+    aircraft : AircraftConfig
+        Holds the ``[dynamics]`` tables (and default constants).
+    ranges : sequence of (float, float)
+        The time ranges fitted, s (each one maneuver).
+    settings : EstimationSettings
+    previous : sequence of EstimationResult
+        Equation-error results to start from.
+    on_result : callable, optional
+        Called with each result as it is done.
+
+    Returns
+    -------
+    list of EstimationResult
+        One per model-based method, in the order of ``settings.methods``.
+
+    Raises
+    ------
+    ConfigError
+        No model named, a model of the wrong kind for a method, bad ``[fit]`` settings.
+    EstimationError
+        Channels missing, no ranges, a failed fit.
+    """
+    from ..dynamics import resolve_model
+    from .output_error import OutputErrorSettings, fit_output_error, maneuvers_from_flight
+    from .transfer import FrequencyFitSettings, fit_frequency_output_error
+
+    methods = [m for m in settings.methods if m in MODEL_METHODS]
+    if not methods:
+        return []
+    if not settings.model:
+        raise ConfigError(f"estimation.methods {methods} need a model: set estimation.model to a "
+                          f"[dynamics.<name>] table of the aircraft config or a model file")
+    model = resolve_model(settings.model, aircraft)
+    where = f"model {model.name!r} [fit]"
+    if not ranges:
+        raise EstimationError("no segments to estimate from")
+    is_tf = getattr(model, "kind", "") == "transfer_function"
+    if is_tf:
+        ins, outs = (model.input,), (model.output,)
+    else:
+        ins, outs = model.inputs, model.outputs
+    results = []
+    for method in methods:
+        if method == "oe":
+            if is_tf:
+                raise ConfigError(f"estimation.methods 'oe' needs a state-space model; {model.name!r} is a transfer "
+                                  f"function (use 'tf')")
+            st = OutputErrorSettings.from_mapping(model.fit_options, where, OutputErrorSettings(
+                confidence=settings.confidence, cov_type=settings.cov_type))
+            mans = maneuvers_from_flight(flight, model, ranges)
+            res = fit_output_error(model, mans, st, start=start_values(model, previous) or None)
+        else:
+            if method == "tf" and not is_tf:
+                raise ConfigError(f"estimation.methods 'tf' needs a transfer-function model; {model.name!r} is "
+                                  f"{model.kind} (use 'fdoe' or 'oe')")
+            if method == "fdoe" and is_tf:
+                method = "tf"
+            from .frequency import frequency_grid
+
+            freqs = frequency_grid(settings.freq_min_hz, settings.freq_max_hz, settings.freq_step_hz)
+            freqs = freqs[freqs > 0]
+            base = FrequencyFitSettings(frequencies_hz=tuple(freqs), confidence=settings.confidence)
+            opts = {k: v for k, v in model.fit_options.items() if k in {f.name for f in dataclasses.fields(base)}}
+            st_f = FrequencyFitSettings.from_mapping(opts, where, base)
+            nyq = 0.5 / float(flight.dt)
+            if st_f.frequencies_hz and max(st_f.frequencies_hz) >= nyq:
+                st_f = dataclasses.replace(st_f, frequencies_hz=tuple(f for f in st_f.frequencies_hz if f < nyq))
+            mans = _io_maneuvers(flight, ins, outs, ranges)
+            res = fit_frequency_output_error(model, mans, st_f, method=method)
+        results.append(res)
+        if on_result is not None:
+            on_result(res)
+    return results
+
+
+def _io_maneuvers(flight: Any, ins: Sequence[str], outs: Sequence[str], ranges: Sequence[tuple[float, float]]) -> list:
+    """Maneuvers of chosen input and output channels (a transfer function has no DynamicModel)."""
+    from .output_error import Maneuver
+
+    missing = [c for c in (*ins, *outs) if c not in flight]
+    if missing:
+        raise EstimationError(f"{flight.meta.get('path') or flight.flight_id}: no channel(s) {', '.join(missing)} "
+                              f"for the frequency-domain fit")
+    out = []
+    for t0, t1 in ranges:
+        seg = flight.slice(t0 - 1e-6, t1 + 1e-6)
+        u = np.column_stack([seg.values(c) for c in ins])
+        z = np.column_stack([seg.values(c) for c in outs])
+        out.append(Maneuver(np.asarray(seg.time), u, z, name=f"{t0:.2f}-{t1:.2f} s"))
+    return out
