@@ -12,8 +12,9 @@
 
 Estimator settings come from the model's ``[fit]`` table over the ``[estimation]``
 section's ``confidence`` and ``cov_type`` (and, for the frequency domain, its
-``freq_min_hz``/``freq_max_hz``/``freq_step_hz``): the model's table is the more
-specific, as a recipe's set-up belongs with its model.  When equation-error results
+``freq_min_hz``/``freq_max_hz``/``freq_step_hz``, the step widened to 1/T of the shortest
+maneuver if it is finer, and held inputs when the model holds them): the model's table
+is the more specific, as a recipe's set-up belongs with its model.  When equation-error results
 of the same flight are given, the output-error fit starts from their estimates of the
 parameters both name (the usual practice: Jategaonkar 2015 §4.15).
 """
@@ -112,9 +113,14 @@ def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[floa
                 method = "tf"
             from .frequency import frequency_grid
 
-            freqs = frequency_grid(settings.freq_min_hz, settings.freq_max_hz, settings.freq_step_hz)
+            # frequencies at least 1/T apart (T the shortest maneuver): closer ones have correlated
+            # residuals, which the Cramér–Rao bound of the fit takes as independent
+            t_min = min(b - a for a, b in ranges)
+            step = max(settings.freq_step_hz, 1.0 / t_min) if t_min > 0 else settings.freq_step_hz
+            freqs = frequency_grid(max(settings.freq_min_hz, step), settings.freq_max_hz, step)
             freqs = freqs[freqs > 0]
-            base = FrequencyFitSettings(frequencies_hz=tuple(freqs), confidence=settings.confidence)
+            held = getattr(model, "interpolation", "linear") == "hold"
+            base = FrequencyFitSettings(frequencies_hz=tuple(freqs), confidence=settings.confidence, inputs_held=held)
             opts = {k: v for k, v in model.fit_options.items() if k in {f.name for f in dataclasses.fields(base)}}
             st_f = FrequencyFitSettings.from_mapping(opts, where, base)
             nyq = 0.5 / float(flight.dt)

@@ -15,9 +15,12 @@ information 2 Re Σ Jᴴ R⁻¹ J).  H is a :class:`~fdtool.dynamics.transfer.Tr
 The bracket is the *boundary term* of the finite transform of a record that does not
 start and end at rest: ∫₀ᵀ ẋ e^{−jωt} dt = jωX − x(0) + x(T) e^{−jωT}.  With
 ``boundary = "estimate"`` x(0) and x(T) of every maneuver are estimated with the
-parameters (nuisance; they are not in the table); ``"none"`` drops the term, as SIDPAC
-does, which biases the fit of a record that ends away from trim.  Biases and
-constant offsets live at ω = 0, which is not used: bias parameters are held.
+parameters (nuisance; they are not in the table; on a frequency grid of whole multiples
+of 1/T, where e^{−jωT} = 1, only their difference is); ``"none"`` drops the term, as
+SIDPAC does, which biases the fit of a record that ends away from trim.  With the
+boundary term each output's constant offset over the record is estimated too (a
+constant's finite transform is not zero away from ω = 0); the model's own bias
+parameters are held (the offsets take their place).
 
 Besides the Cramér–Rao standard errors, the fit is rated as CIFER rates it
 (Tischler & Remple 2012 §11.4): the cost
@@ -47,7 +50,7 @@ from .model_results import ModelFitExtra, stderr_table
 from .output_error import Maneuver
 from .results import EstimationResult
 
-DETRENDS = ("none", "first", "mean")
+DETRENDS = ("auto", "none", "first", "mean")
 BOUNDARIES = ("estimate", "none")
 #: CIFER's guidelines (Tischler & Remple 2012 §11.4)
 J_ACCEPTABLE = 100.0
@@ -65,10 +68,13 @@ class FrequencyFitSettings:
     ----------
     frequencies_hz : tuple of float
         Frequencies of the fit, Hz (≥ 2 per record length apart keeps them independent).
-    detrend : {"none", "first", "mean"}
-        Subtract nothing, each signal's first sample (records starting at trim) or its mean.
+    detrend : {"auto", "none", "first", "mean"}
+        Subtract nothing, each signal's first sample (records starting at trim) or its mean;
+        ``auto``: ``first`` for state-space models (flight records about a trim), ``none``
+        for transfer functions (perturbation data, SIDPAC's examples).
     boundary : {"estimate", "none"}
-        Estimate each maneuver's x(0), x(T) boundary term, or drop it (SIDPAC).
+        Estimate each maneuver's x(0), x(T) boundary term and a constant offset of each
+        output, or drop them (SIDPAC).
     algorithm, max_iter, tol, step_tol, noise
         As :class:`fdtool.estimation.ml.MLSettings` (noise ``diagonal`` or ``full``).
     rel_step : float
@@ -76,23 +82,29 @@ class FrequencyFitSettings:
     free, fixed : tuple of str
         Parameters to free or to hold, overriding the model's flags.
     confidence : float
+    inputs_held : bool
+        The inputs are held between samples (simulated or digitally commanded steps): their
+        transforms are the exact integrals of the held signal (``end_correction="zoh"`` of
+        :func:`fdtool.dsp.fourier.fourier_transform`); treated as smooth they would be shifted
+        by half a sample, a phase error of ω Δt/2 that biases the control derivatives.
     response_window_s : tuple of float
         Windows of the measured frequency response the CIFER cost is computed against
         (default: :func:`fdtool.dsp.freqresp.frequency_response`'s).
     """
 
     frequencies_hz: tuple[float, ...] = ()
-    detrend: str = "none"
+    detrend: str = "auto"
     boundary: str = "estimate"
     algorithm: str = "gauss-newton"
     max_iter: int = 50
-    tol: float = 1e-10
-    step_tol: float = 1e-5
+    tol: float = 1e-8
+    step_tol: float = 1e-4
     noise: str = "diagonal"
     rel_step: float = 1e-6
     free: tuple[str, ...] = ()
     fixed: tuple[str, ...] = ()
     confidence: float = 0.95
+    inputs_held: bool = False
     response_window_s: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
@@ -188,13 +200,14 @@ def cifer_cost(H_meas: np.ndarray, H_model: np.ndarray, coherence: np.ndarray) -
     return float(20.0 / Hm.size * np.sum(w * (dmag ** 2 + _WP * dph ** 2)))
 
 
-def _transforms(man: Maneuver, freqs: np.ndarray, detrend: str) -> tuple[np.ndarray, np.ndarray]:
+def _transforms(man: Maneuver, freqs: np.ndarray, detrend: str, held: bool) -> tuple[np.ndarray, np.ndarray]:
     u, z = man.inputs, man.outputs
     if detrend == "first":
         u, z = u - u[0], z - z[0]
     elif detrend == "mean":
         u, z = u - u.mean(axis=0), z - z.mean(axis=0)
-    U = fourier_transform(u, man.dt, freqs) if u.shape[1] else np.zeros((freqs.size, 0), complex)
+    U = fourier_transform(u, man.dt, freqs, end_correction="zoh" if held else "cubic") if u.shape[1] \
+        else np.zeros((freqs.size, 0), complex)
     Z = fourier_transform(z, man.dt, freqs)
     return U, Z
 
@@ -219,7 +232,8 @@ class FrequencyPredictor:
     """
 
     def __init__(self, model: Any, U: Sequence[np.ndarray], omega: np.ndarray, durations: Sequence[float],
-                 free: Sequence[int], boundary: bool, rel_step: float) -> None:
+                 free: Sequence[int], boundary: bool, rel_step: float,
+                 constants: Sequence[np.ndarray] | None = None) -> None:
         self.model = model
         self.U = list(U)
         self.omega = omega
@@ -230,7 +244,20 @@ class FrequencyPredictor:
         self.nx = self._order()
         self.boundary = boundary and self.nx > 0
         self.n_model = len(self.free)
-        self.n_free = self.n_model + (2 * self.nx * len(self.U) if self.boundary else 0)
+        # On a grid of whole multiples of 1/T, e^{−jωT} = 1 and only x(0) − x(T) is identifiable:
+        # such a record gets one boundary vector, the others two.
+        self.merged = [bool(np.allclose(np.exp(-1j * omega * T), 1.0, atol=1e-6)) for T in self.T]
+        # the transform of a constant 1 over each record: an output's offset enters through it
+        self.K = list(constants) if constants is not None else [None] * len(self.U)
+        self.ny = len(_io_names(model)[1])
+        self.offsets = []
+        off = self.n_model
+        for mg in self.merged:
+            self.offsets.append(off)
+            if self.boundary:
+                # on a grid of whole multiples of 1/T a constant's transform is zero: no offsets there
+                off += self.nx if mg else 2 * self.nx + self.ny
+        self.n_free = off
         self.rel_step = rel_step
 
     def _order(self) -> int:
@@ -250,9 +277,11 @@ class FrequencyPredictor:
             Hs, _ = self.model.response(p, w)
             A, _, C, _ = self.model.state_space(p)
             return Hs[:, None, None], A, C[None, :]
-        H, _ = self.model.frequency_response(p, w)
-        A, _, C, _, _, _ = self.model.matrices(p)
-        return H, A, C
+        A, B, C, D, _, _ = self.model.matrices(p)
+        nx = A.shape[0]
+        X = np.linalg.solve(1j * w[:, None, None] * np.eye(nx)[None] - A[None],
+                            np.broadcast_to(B.astype(complex), (w.size,) + B.shape))
+        return np.einsum("ij,mjk->mik", C, X) + D[None], A, C
 
     def predict(self, theta: np.ndarray) -> list[np.ndarray]:
         p = self._full(theta)
@@ -265,10 +294,17 @@ class FrequencyPredictor:
         for k, U in enumerate(self.U):
             Y = np.einsum("mij,mj->mi", H, U)
             if self.boundary:
-                off = self.n_model + 2 * nx * k
-                x0, xT = theta[off:off + nx], theta[off + nx:off + 2 * nx]
-                term = x0[None, :] - np.exp(-1j * self.omega * self.T[k])[:, None] * xT[None, :]
+                off = self.offsets[k]
+                if self.merged[k]:
+                    term = np.broadcast_to(theta[off:off + nx], (self.omega.size, nx))
+                    nb = nx
+                else:
+                    x0, xT = theta[off:off + nx], theta[off + nx:off + 2 * nx]
+                    term = x0[None, :] - np.exp(-1j * self.omega * self.T[k])[:, None] * xT[None, :]
+                    nb = 2 * nx
                 Y = Y + np.einsum("mij,mj->mi", CR, term)
+                if self.K[k] is not None and not self.merged[k]:
+                    Y = Y + self.K[k][:, None] * theta[off + nb:off + nb + self.ny][None, :]
             out.append(Y)
         return out
 
@@ -346,10 +382,16 @@ def fit_frequency_output_error(model: Any, maneuvers: Sequence[Maneuver], settin
         if m.inputs.shape[1] != len(ins) or m.outputs.shape[1] != len(outs):
             raise EstimationError(f"maneuver {m.name or k + 1}: {m.inputs.shape[1]} inputs/{m.outputs.shape[1]} "
                                   f"outputs for a model with {len(ins)}/{len(outs)}")
-        if freqs.min() < 1.0 / (len(m) * m.dt):
+        res_hz = 1.0 / (len(m) * m.dt)
+        if freqs.min() < res_hz:
             warnings.warn(f"model {model.name!r}: {freqs.min():g} Hz is below the resolution 1/T = "
-                          f"{1.0 / (len(m) * m.dt):.3g} Hz of maneuver {m.name or k + 1}", DataQualityWarning,
-                          stacklevel=2)
+                          f"{res_hz:.3g} Hz of maneuver {m.name or k + 1}", DataQualityWarning, stacklevel=2)
+        if freqs.size > 1 and np.min(np.diff(np.sort(freqs))) < 0.99 * res_hz:
+            # closer than 1/T the residuals of neighbouring frequencies are correlated, and the
+            # Cramér–Rao bound, which takes them as independent, is too small
+            warnings.warn(f"model {model.name!r}: frequencies {np.min(np.diff(np.sort(freqs))):.3g} Hz apart, closer "
+                          f"than the resolution 1/T = {res_hz:.3g} Hz of maneuver {m.name or k + 1}: the "
+                          f"standard errors are too small", DataQualityWarning, stacklevel=2)
     if start:
         model = model.with_values(start) if hasattr(model, "with_values") else model
     names_all = list(model.parameter_names)
@@ -362,23 +404,30 @@ def fit_frequency_output_error(model: Any, maneuvers: Sequence[Maneuver], settin
     for i, p in enumerate(model.parameters):
         want = (p.free or p.name in st.free) and p.name not in st.fixed
         if want and p.bias:
-            notes.append(f"{model.name}: bias {p.name} held at {p.value:g} (biases act at zero frequency, "
-                         f"which the frequency-domain fit does not use)")
+            notes.append(f"{model.name}: bias {p.name} held at {p.value:g} (the frequency-domain fit takes "
+                         f"the records' offsets as nuisance terms instead)")
             continue
         if want:
             free.append(i)
     if not free:
         raise EstimationError(f"model {model.name!r}: nothing to estimate")
     omega = 2.0 * np.pi * freqs
-    UZ = [_transforms(m, freqs, st.detrend) for m in mans]
+    detrend = st.detrend if st.detrend != "auto" else ("none" if is_tf else "first")
+    UZ = [_transforms(m, freqs, detrend, st.inputs_held) for m in mans]
+    K = [fourier_transform(np.ones(len(m)), m.dt, freqs) for m in mans]
     pred = FrequencyPredictor(model, [u for u, _ in UZ], omega, [(len(m) - 1) * m.dt for m in mans], free,
-                              st.boundary == "estimate", st.rel_step)
+                              st.boundary == "estimate", st.rel_step, K)
     theta0 = np.concatenate([model.values()[free], np.zeros(pred.n_free - len(free))])
     lo = np.concatenate([[model.parameters[i].lower for i in free], np.full(pred.n_free - len(free), -np.inf)])
     hi = np.concatenate([[model.parameters[i].upper for i in free], np.full(pred.n_free - len(free), np.inf)])
     names = [model.parameter_names[i] for i in free]
-    bnames = [f"{w}{j + 1}_s{k + 1}" for k in range(len(mans)) for w in ("x0_", "xT_")
-              for j in range(pred.nx)] if pred.boundary else []
+    bnames = []
+    if pred.boundary:
+        for k, mg in enumerate(pred.merged):
+            for w in (("dx_",) if mg else ("x0_", "xT_")):
+                bnames += [f"{w}{j + 1}_s{k + 1}" for j in range(pred.nx)]
+            if not mg:
+                bnames += [f"offset_{o}_s{k + 1}" for o in outs]
     ml = maximum_likelihood(pred, [z for _, z in UZ], theta0, lo, hi,
                             MLSettings(st.algorithm, st.max_iter, st.tol, st.step_tol, 10, st.noise),
                             names=names + bnames, colored=False)
@@ -437,9 +486,14 @@ def fit_frequency_output_error(model: Any, maneuvers: Sequence[Maneuver], settin
     boundary = {}
     if pred.boundary:
         for k in range(len(mans)):
-            off = nf + 2 * pred.nx * k
-            boundary[mans[k].name or f"s{k + 1}"] = {"x0": ml.theta[off:off + pred.nx].tolist(),
-                                                     "xT": ml.theta[off + pred.nx:off + 2 * pred.nx].tolist()}
+            off, nx = pred.offsets[k], pred.nx
+            key = mans[k].name or f"s{k + 1}"
+            if pred.merged[k]:
+                boundary[key] = {"x0_minus_xT": ml.theta[off:off + nx].tolist()}
+            else:
+                boundary[key] = {"x0": ml.theta[off:off + nx].tolist(), "xT": ml.theta[off + nx:off + 2 * nx].tolist(),
+                                 "output_offsets": dict(zip(outs, ml.theta[off + 2 * nx:off + 2 * nx + len(outs)]
+                                                            .tolist()))}
     extra_fit = ModelFitExtra(
         outputs=outs, output_units=tuple(getattr(model, "output_units", {}).get(o, "") for o in outs)
         if not is_tf else (model.output_unit,), R=ml.R, stderr_crb=se_crb, stderr_colored=se_col,
