@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Mapping
@@ -15,20 +16,50 @@ else:  # pragma: no cover - exercised on 3.10 only
     import tomli as tomllib
 
 
+#: largest config or settings file read, bytes (the reference aircraft configs are a few KB;
+#: a bound keeps /dev/zero or a wrong multi-gigabyte file from filling the memory)
+MAX_TOML_BYTES = 16 << 20
+
+
+def check_config_file(path: str | Path, what: str = "config") -> Path:
+    """``path`` if it is a regular file of at most :data:`MAX_TOML_BYTES`, else a one-line ConfigError.
+
+    Checked before the file is opened: a named pipe would block the read for ever and
+    a device would never end; a link loop is named as such (``Path.exists`` says
+    False for it, which would read as "not found").
+    """
+    import stat
+
+    from ._paths import checked_stat, special_kind
+
+    p = Path(path)
+    if not os.path.lexists(p):
+        raise ConfigError(f"{what} file not found: {p}")
+    st = checked_stat(p, ConfigError, f"{what} file")
+    if stat.S_ISDIR(st.st_mode):
+        raise ConfigError(f"{what} path is a directory, not a file: {p}")
+    if special_kind(st):
+        raise ConfigError(f"{what} file {p}: not a regular file (a {special_kind(st)})")
+    if st.st_size > MAX_TOML_BYTES:
+        raise ConfigError(f"{what} file {p}: {st.st_size} bytes, larger than any config "
+                          f"({MAX_TOML_BYTES >> 20} MiB at most)")
+    return p
+
+
 def load_toml(path: str | Path, what: str = "config") -> dict[str, Any]:
     """Read a TOML file; errors name the file and the problem in one line."""
-    p = Path(path)
-    if not p.exists():
-        raise ConfigError(f"{what} file not found: {p}")
-    if p.is_dir():
-        raise ConfigError(f"{what} path is a directory, not a file: {p}")
+    p = check_config_file(path, what)
     try:
         with p.open("rb") as f:
-            return tomllib.load(f)
+            return tomllib.loads(f.read(MAX_TOML_BYTES + 1).decode("utf-8"))
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+        raise ConfigError(f"{p}: not valid TOML: {' '.join(str(e).split())}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{p}: not a text (TOML) file") from None
+    except OSError as e:
+        raise ConfigError(f"{what} file {p}: {e.strerror or e}") from None
+    except RecursionError:  # thousands of nested arrays or inline tables
+        raise ConfigError(f"{p}: not valid TOML: nested too deeply") from None
 
 
 def loads_toml(text: str, where: str = "<string>") -> dict[str, Any]:
