@@ -126,26 +126,9 @@ def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[floa
             nyq = 0.5 / float(flight.dt)
             if st_f.frequencies_hz and max(st_f.frequencies_hz) >= nyq:
                 st_f = dataclasses.replace(st_f, frequencies_hz=tuple(f for f in st_f.frequencies_hz if f < nyq))
-            mans = _io_maneuvers(flight, ins, outs, ranges)
+            mans = maneuvers_from_flight(flight, None, ranges, inputs=ins, outputs=outs)
             res = fit_frequency_output_error(model, mans, st_f, method=method)
         results.append(res)
         if on_result is not None:
             on_result(res)
     return results
-
-
-def _io_maneuvers(flight: Any, ins: Sequence[str], outs: Sequence[str], ranges: Sequence[tuple[float, float]]) -> list:
-    """Maneuvers of chosen input and output channels (a transfer function has no DynamicModel)."""
-    from .output_error import Maneuver
-
-    missing = [c for c in (*ins, *outs) if c not in flight]
-    if missing:
-        raise EstimationError(f"{flight.meta.get('path') or flight.flight_id}: no channel(s) {', '.join(missing)} "
-                              f"for the frequency-domain fit")
-    out = []
-    for t0, t1 in ranges:
-        seg = flight.slice(t0 - 1e-6, t1 + 1e-6)
-        u = np.column_stack([seg.values(c) for c in ins])
-        z = np.column_stack([seg.values(c) for c in outs])
-        out.append(Maneuver(np.asarray(seg.time), u, z, name=f"{t0:.2f}-{t1:.2f} s"))
-    return out

@@ -11,14 +11,43 @@ both standard errors, the parameter correlation matrix and the residual whitenes
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, Sequence, TypeVar
 
 import numpy as np
 import pandas as pd
 
+from ..errors import ConfigError
 from .results import DerivativeTable
 from .whiteness import Whiteness
+
+_S = TypeVar("_S")
+
+
+def settings_from_mapping(base: _S, d: Mapping[str, Any] | None, where: str) -> _S:
+    """``base`` (a frozen settings dataclass) with the keys of a TOML table replaced; unknown keys are errors.
+
+    The estimators' settings can come from a model's ``[dynamics.<name>.fit]`` table; this is
+    the one place that reads such a table, naming the table and the key at fault.
+    """
+    if not d:
+        return base
+    names = {f.name for f in dataclasses.fields(base)}  # type: ignore[arg-type]
+    unknown = set(d) - names
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(names))})")
+    kw = {}
+    for k, v in d.items():
+        if isinstance(getattr(base, k), tuple):
+            if isinstance(v, str) or not hasattr(v, "__iter__"):
+                raise ConfigError(f"{where}: {k} must be a list, got {v!r}")
+            v = tuple(v)
+        kw[k] = v
+    try:
+        return dataclasses.replace(base, **kw)  # type: ignore[type-var]
+    except TypeError as e:
+        raise ConfigError(f"{where}: {e}") from None
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ from ..errors import ConfigError, DataQualityWarning, EstimationError
 from ..dynamics.integrate import simulate, simulate_sensitivities
 from ..dynamics.model import DynamicModel
 from .ml import ALGORITHMS, NOISE_MODELS, MLFit, MLSettings, maximum_likelihood
-from .model_results import ModelFitExtra, stderr_table
+from .model_results import ModelFitExtra, settings_from_mapping, stderr_table
 from .results import EstimationResult
 from .whiteness import residual_whiteness
 
@@ -117,30 +117,37 @@ class Maneuver:
         return cls(t, u, z, x0 or {}, name)
 
 
-def maneuvers_from_flight(flight: Any, model: DynamicModel, ranges: Sequence[tuple[float, float]]) -> list[Maneuver]:
+def maneuvers_from_flight(flight: Any, model: DynamicModel | None, ranges: Sequence[tuple[float, float]],
+                          inputs: Sequence[str] | None = None, outputs: Sequence[str] | None = None) -> list[Maneuver]:
     """One :class:`Maneuver` per time range of a uniform canonical flight.
 
     Parameters
     ----------
     flight : FlightData
         Uniform canonical flight (SI units, radians).
-    model : DynamicModel
-        Its inputs and outputs name the channels.
+    model : DynamicModel or None
+        Its inputs and outputs name the channels (or give ``inputs`` and ``outputs``).
     ranges : sequence of (float, float)
         Time ranges, s from the flight start.
+    inputs, outputs : sequence of str, optional
+        Channels, when there is no model (a transfer function's input and output).
     """
-    missing = [c for c in (*model.inputs, *model.outputs) if c not in flight]
+    ins = tuple(model.inputs) if model is not None else tuple(inputs or ())
+    outs = tuple(model.outputs) if model is not None else tuple(outputs or ())
+    missing = [c for c in (*ins, *outs) if c not in flight]
     if missing:
+        what = f"model {model.name!r}" if model is not None else "the fit"
         raise EstimationError(f"{flight.meta.get('path') or flight.flight_id}: no channel(s) {', '.join(missing)} "
-                              f"that model {model.name!r} needs")
+                              f"that {what} needs")
     out = []
     for t0, t1 in ranges:
         # a hair of slack: a range ending on the last sample's time (60.04 s) must keep that sample
         # although the grid puts it at 60.040000000000006 s
         seg = flight.slice(t0 - 1e-6, t1 + 1e-6)
         t = np.asarray(seg.time, dtype=float)
-        out.append(Maneuver.from_signals(model, t, {c: seg.values(c) for c in (*model.inputs, *model.outputs)},
-                                         name=f"{t0:.2f}-{t1:.2f} s"))
+        u = np.column_stack([seg.values(c) for c in ins]) if ins else np.zeros((t.size, 0))
+        z = np.column_stack([seg.values(c) for c in outs])
+        out.append(Maneuver(t, u, z, name=f"{t0:.2f}-{t1:.2f} s"))
     return out
 
 
@@ -219,26 +226,8 @@ class OutputErrorSettings:
     @classmethod
     def from_mapping(cls, d: Mapping[str, Any] | None, where: str = "output error settings",
                      base: "OutputErrorSettings | None" = None) -> "OutputErrorSettings":
-        """From a TOML table (the model's ``[dynamics.<name>.fit]``), over ``base``."""
-        import dataclasses
-
-        base = base or cls()
-        if not d:
-            return base
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise ConfigError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(names))})")
-        kw = dict(d)
-        for k in ("free", "fixed"):
-            if k in kw:
-                v = kw[k]
-                if isinstance(v, str) or not all(isinstance(x, str) for x in v):
-                    raise ConfigError(f"{where}: {k} must be a list of parameter names")
-        try:
-            return dataclasses.replace(base, **kw)
-        except TypeError as e:
-            raise ConfigError(f"{where}: {e}") from None
+        """From a TOML table (the model's ``[dynamics.<name>.fit]``), over ``base``; unknown keys are errors."""
+        return settings_from_mapping(base or cls(), d, where)
 
     def ml_settings(self) -> MLSettings:
         """The engine settings."""

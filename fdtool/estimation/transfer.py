@@ -46,7 +46,7 @@ import numpy as np
 from ..dsp.fourier import fourier_transform
 from ..errors import ConfigError, DataQualityWarning, EstimationError
 from .ml import ALGORITHMS, MLSettings, maximum_likelihood
-from .model_results import ModelFitExtra, stderr_table
+from .model_results import ModelFitExtra, settings_from_mapping, stderr_table
 from .output_error import Maneuver
 from .results import EstimationResult
 
@@ -125,19 +125,7 @@ class FrequencyFitSettings:
     def from_mapping(cls, d: Mapping[str, Any] | None, where: str = "frequency-domain fit settings",
                      base: "FrequencyFitSettings | None" = None) -> "FrequencyFitSettings":
         """From a TOML table (the model's ``[dynamics.<name>.fit]``), over ``base``; unknown keys are errors."""
-        import dataclasses
-
-        base = base or cls()
-        if not d:
-            return base
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise ConfigError(f"{where}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(names))})")
-        try:
-            return dataclasses.replace(base, **dict(d))
-        except TypeError as e:
-            raise ConfigError(f"{where}: {e}") from None
+        return settings_from_mapping(base or cls(), d, where)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain form."""

@@ -110,6 +110,17 @@ def test_bounds_and_start_values():
     assert r0.table.value("M_q") == -1.45 and r0.fit["iterations"] == 0
 
 
+def test_maneuver_from_named_signals():
+    m, mans = sp_maneuvers(n_man=1)
+    man = mans[0]
+    sig = {"de": man.inputs[:, 0], "alpha": man.outputs[:, 0], "q": man.outputs[:, 1], "theta": 0 * man.time}
+    again = Maneuver.from_signals(m, man.time, sig, x0={"alpha": 0.05}, name="m1")
+    np.testing.assert_array_equal(again.outputs, man.outputs)
+    assert again.x0 == {"alpha": 0.05} and again.dt == pytest.approx(0.02)
+    with pytest.raises(EstimationError, match="no channel"):
+        Maneuver.from_signals(m, man.time, {"de": man.inputs[:, 0]})
+
+
 def test_bad_input_is_a_one_line_error():
     m, mans = sp_maneuvers(n_man=1)
     man = mans[0]
