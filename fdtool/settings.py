@@ -498,7 +498,7 @@ LIMITS: dict[str, dict[str, Range | Choice]] = {
         "incidental_ratio": Range(0.0, 1.0),
     },
     "estimation": {
-        "methods": Choice(("ee", "fd"), many=True),
+        "methods": Choice(("ee", "fd", "oe", "fdoe", "tf"), many=True),
         "confidence": _CONFIDENCE,
         "cov_type": _COV,
         "freq_min_hz": Range(0.0, 1_000.0, unit="Hz"),

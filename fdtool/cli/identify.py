@@ -88,8 +88,9 @@ def flight_summary(o: Any) -> str:
               help="Results folder; each flight goes to OUT/<flight_id>/.")
 @click.option("--settings", "settings_file", type=click.Path(dir_okay=False), default=None,
               help="Analysis settings (TOML, one table per stage).")
-@click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
-              help="Estimation method(s): equation error, frequency domain or both (default: the settings').")
+@click.option("--method", type=click.Choice(["ee", "fd", "both", "oe", "fdoe", "tf"]), default=None,
+              help="Estimation method(s): equation error, frequency domain or both (default: the settings'); "
+                   "oe, fdoe, tf: the model-based fits of estimation.model.")
 @click.option("--segment", "segments", multiple=True, metavar="START:END",
               help="Manual maneuver, s from the flight start (repeatable); replaces detection.")
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE", help="Override one setting (repeatable).")

@@ -68,9 +68,15 @@ def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
             f[k] = _num(r.fit.get(k)) if k in r.fit else float("nan")
         frames.append(f)
     cols = list(TABLE_COLUMNS) + ["cov_type"] + list(FIT_COLUMNS)
+    if any("recipe_name" in f.columns for f in frames):
+        # the model-based fits name each parameter as the reference analysis does, beside fdtool's name
+        cols.insert(cols.index("parameter") + 1, "recipe_name")
     if not frames:
         return pd.DataFrame(columns=cols)
-    return pd.concat(frames, ignore_index=True)[cols]
+    out = pd.concat(frames, ignore_index=True)
+    if "recipe_name" in cols:
+        out["recipe_name"] = out["recipe_name"].fillna("")
+    return out[cols]
 
 
 def derivatives_csv(results: Sequence[EstimationResult]) -> str:

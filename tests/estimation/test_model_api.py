@@ -109,3 +109,16 @@ def test_cli_freqresp(f4_linear, tmp_path, capsys):
     assert code == 2 and "dx" in err and err.count("\n") == 1
     code, out, err = _run(capsys, "freqresp", str(log), "--input", "de", "--output", "q", "--out", str(tmp_path / "fr"))
     assert code == 2 and "exists" in err
+
+
+def test_cli_identify_method_oe(f4_linear, tmp_path, capsys):
+    """The whole pipeline (compat, maneuvers, estimation, report) with output error."""
+    sim, _, d = f4_linear
+    log = write(sim.flight, tmp_path / "flight.csv")
+    code, out, err = _run(capsys, "identify", str(log), "--aircraft", str(d / "f4.toml"), "--method", "oe",
+                          "--set", "estimation.model=f4_models.toml:f4_lon_linear", "--segment", "0:20",
+                          "--out", str(tmp_path / "id"), "-q")
+    assert code == 0, err
+    df = pd.read_csv(tmp_path / "id" / "flight" / "derivatives.csv")
+    assert set(df.method) == {"oe"} and "recipe_name" in df.columns
+    assert (tmp_path / "id" / "flight" / "report.html").exists()
