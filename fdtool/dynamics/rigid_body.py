@@ -134,7 +134,7 @@ class RigidBodyModel(DynamicModel):
             for v in ("V", "alpha", "theta"):
                 if v not in self.inputs and v not in self.constants:
                     missing.append(v)
-            if "q" in self.inputs and "Iyy" not in self.constants:
+            if ("q" in self.inputs or "q" in self.constants) and "Iyy" not in self.constants:
                 missing.append("Iyy")
         if missing:
             raise ConfigError(f"{where}: missing constant(s) {', '.join(missing)} for a {kind} model "
@@ -263,7 +263,8 @@ class RigidBodyModel(DynamicModel):
         S, b, m, g = c["S"], c["b"], c["m"], c["g"]
         Ixx, Izz, Ixz = c["Ixx"], c["Izz"], c["Ixz"]
         V, alpha, theta = ns["V"], ns["alpha"], ns["theta"]
-        q = ns["q"] if "q" in self.inputs else 0.0
+        has_q = "q" in self.inputs or "q" in self.constants
+        q = ns["q"] if has_q else 0.0
         ns["q"] = q
         qbar = 0.5 * ns["rho"] * V * V
         ns["qbar"] = qbar
@@ -274,7 +275,7 @@ class RigidBodyModel(DynamicModel):
         Y = qS * cf["CY"]
         L = qS * b * cf["Cl"]
         N = qS * b * cf["Cn"]
-        if "q" in self.inputs:
+        if has_q:
             Iyy = c["Iyy"]
             L = L + (Iyy - Izz) * q * r + Ixz * p * q
             N = N + (Ixx - Iyy) * p * q - Ixz * q * r

@@ -6,6 +6,7 @@ import json
 import shutil
 import warnings
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -122,3 +123,22 @@ def test_cli_identify_method_oe(f4_linear, tmp_path, capsys):
     df = pd.read_csv(tmp_path / "id" / "flight" / "derivatives.csv")
     assert set(df.method) == {"oe"} and "recipe_name" in df.columns
     assert (tmp_path / "id" / "flight" / "report.html").exists()
+
+
+def test_estimate_transfer_function_of_a_flight(f4_linear, tmp_path):
+    """``tf``: a short-period low-order equivalent system q/de of the flight (model in the aircraft config)."""
+    sim, _, d = f4_linear
+    cfg = tmp_path / "f4.toml"
+    cfg.write_text((d / "f4.toml").read_text() + "\n".join([
+        "", "[dynamics.q_de]", 'kind = "transfer_function"', 'input = "de"', 'output = "q"',
+        "numerator_order = 1", "denominator_order = 2", "[dynamics.q_de.parameters]",
+        "b_1 = -10.0", "b_0 = -5.0", "a_1 = 1.0", "a_0 = 8.0", "[dynamics.q_de.fit]", "inputs_held = true", ""]))
+    ac = load_aircraft(cfg)
+    (r,) = _quiet(estimate, sim.flight, ac, [(0.0, 20.0)],
+                  EstimationSettings(methods=("tf",), model="q_de", freq_min_hz=0.1, freq_max_hz=1.5))
+    assert r.method == "tf" and r.table.names == ("b_1", "b_0", "a_1", "a_0")
+    # the short-period roots of the fitted denominator are those of the simulator's linear model
+    A = sim.truth["dimensional"]
+    sp = np.array([[A["Z_alpha"], A["Z_q"]], [A["M_alpha"], A["M_q"]]])
+    wn2, two_zeta_wn = np.linalg.det(sp), -np.trace(sp)
+    assert abs(r.table.value("a_0") - wn2) < 0.1 * wn2 and abs(r.table.value("a_1") - two_zeta_wn) < 0.2 * two_zeta_wn
