@@ -27,7 +27,8 @@ from ..aircraft import AircraftConfig
 from ..errors import ConfigError, DataQualityWarning, EstimationError, IdentifiabilityWarning
 from ..flight import FlightData
 from ..settings import EstimationSettings
-from .coefficients import CoefficientData, segment_coefficients, segment_range
+from .coefficients import (CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients,
+                           segment_range)
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
 from .results import DerivativeTable, EstimationResult
@@ -41,7 +42,7 @@ POOR_R2 = 0.5
 _EXCITE_CONTROL = np.radians(0.5)
 _EXCITE_RATE = np.radians(3.0)
 _AXIS_CONTROLS = {"longitudinal": ("de", "de_left", "de_right"),
-                  "lateral": ("da", "dr", "da_left", "da_right")}
+                  "lateral": ("da", "dr", "da_left", "da_right", "dstab")}
 _BIAS = re.compile(r"_0(_s\d+)?$")
 _AXIS_RATES = {"longitudinal": ("q",), "lateral": ("p", "r")}
 
@@ -59,8 +60,7 @@ def check_settings(settings: EstimationSettings) -> None:
         raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
     if not 0.0 < settings.confidence < 1.0:
         raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
-    if settings.smoothing not in ("fourier", "savgol"):
-        raise ConfigError(f"estimation.smoothing = {settings.smoothing!r}: use 'fourier' or 'savgol'")
+    check_preprocessing(settings)
     if not (np.isfinite(settings.free_response_s) and settings.free_response_s >= 0):
         raise ConfigError(f"estimation.free_response_s = {settings.free_response_s!r} must be a number >= 0 (s)")
     if not 0.0 <= settings.freq_min_hz < settings.freq_max_hz or settings.freq_step_hz <= 0:
@@ -440,8 +440,7 @@ def estimate(
         from .model_api import estimate_model_based
 
         return estimate_model_based(flight, aircraft, windows, settings, on_result=on_result)
-    datas = segment_coefficients(flight, aircraft, windows, settings.smoothing,
-                                 smooth_regressors=settings.smooth_regressors)
+    datas = segment_coefficients(flight, aircraft, windows, **preprocessing_options(settings))
     seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
     axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]
     where = aircraft.path or f"aircraft config {aircraft.name!r}"

@@ -5,10 +5,10 @@ way ``configs/recipes/README.md`` runs it (:func:`fdtool.estimation.api.estimate
 read, map, resample, estimate), and an independent plain-numpy implementation of the
 same set-up written here: the data loaded with numpy/scipy, the model equations written
 out, its own RK4 (inputs averaged at the half steps, as FVSysID's ``ruku4``), its own
-Gauss–Newton with the diagonal R relaxed each iteration and central-difference
-sensitivities (forward differences are not accurate enough for σ: CL_0 and CL_u are
-nearly collinear, V/V0 ≈ 1, and the ill-conditioned information matrix amplifies their
-error to 2e-4).  Every estimate and Cramér–Rao standard error must agree to about 1e-4
+Gauss–Newton with the diagonal R relaxed each iteration on forward-difference
+sensitivities, and central differences for the final σ (forward differences are not
+accurate enough for σ: CL_0 and CL_u are nearly collinear, V/V0 ≈ 1, and the
+ill-conditioned information matrix amplifies their error to 2e-4).  Every estimate and Cramér–Rao standard error must agree to about 1e-4
 relative.
 """
 
@@ -49,15 +49,16 @@ def rk4(f, x0, U, dt):
     return X
 
 
-def jacobian(sim, theta):
-    """d(outputs)/d(theta) by central differences, steps 1e-5 max(|theta|, 1)."""
+def jacobian(sim, theta, central=True):
+    """d(outputs)/d(theta) by central (steps 1e-5 max(|theta|, 1)) or forward (1e-7) differences."""
     cols = []
+    y0 = None if central else sim(theta)
     for j in range(theta.size):
-        h = 1e-5 * max(abs(theta[j]), 1.0)
+        h = (1e-5 if central else 1e-7) * max(abs(theta[j]), 1.0)
         tp, tm = theta.copy(), theta.copy()
         tp[j] += h
         tm[j] -= h
-        cols.append((sim(tp) - sim(tm)) / (2 * h))
+        cols.append((sim(tp) - sim(tm)) / (2 * h) if central else (sim(tp) - y0) / h)
     return np.stack(cols, axis=-1)
 
 
@@ -72,7 +73,9 @@ def gauss_newton(sim, Z, theta0, max_iter=40):
 
     V, r, c = cost(theta)
     for _ in range(max_iter):
-        J = jacobian(sim, theta)
+        # forward differences steer the iterations (their error moves the optimum by far less than 1e-4 σ);
+        # the standard errors at the end take central ones
+        J = jacobian(sim, theta, central=False)
         W = 1.0 / r
         F = np.einsum("nip,i,niq->pq", J, W, J)
         G = np.einsum("nip,i,ni->p", J, W, V)
