@@ -103,7 +103,11 @@ def main(argv: list[str] | None = None) -> int:
     doc: dict = {"inputs": INPUTS, "duration_s": DURATION_S, "dt_s": DT_S, "noise": 0.05, "results": {}}
     for fid in fids:
         t0 = time.time()
-        runs = [run_seed(fid, s) for s in range(args.first_seed, args.first_seed + args.seeds)]
+        runs = []
+        for s in range(args.first_seed, args.first_seed + args.seeds):
+            runs.append(run_seed(fid, s))
+            print(f"{fid} seed {s}: {runs[-1]['iterations']} iterations, {time.time() - t0:.0f} s", file=sys.stderr,
+                  flush=True)
         summ = summarise(runs)
         doc["results"][fid] = {"seconds": time.time() - t0, "summary": summ, "runs": runs}
         print(f"\n{fid}: {len(runs)} seeds in {time.time() - t0:.0f} s, "
