@@ -66,10 +66,13 @@ def plot_bode(fr: Any, output: str | None = None, input: str | None = None,  # n
     em, ep = fr.bounds(confidence)
     em, ep = em[:, j, i], np.degrees(ep[:, j, i])
     am.semilogx(f, mag, color="k", lw=1.0, label="measured")
-    lo = 20 * np.log10(np.clip(1.0 - em, 1e-6, None)) + mag
-    hi = 20 * np.log10(1.0 + em) + mag
+    # where the coherence is near zero the error is unbounded: draw at most ±20 dB and ±180°
+    # (a band that wide says "no information here" as well as an infinite one)
+    lo = 20 * np.log10(np.clip(1.0 - em, 0.1, None)) + mag
+    hi = 20 * np.log10(np.clip(1.0 + em, None, 10.0)) + mag
     am.fill_between(f, lo, hi, color="0.75", alpha=0.6, lw=0, label=f"{confidence:.0%} random error")
     ap.semilogx(f, ph, color="k", lw=1.0)
+    ep = np.minimum(ep, 180.0)
     ap.fill_between(f, ph - ep, ph + ep, color="0.75", alpha=0.6, lw=0)
     g = fr.coherence[:, j] if fr.H.shape[2] == 1 else fr.partial_coherence[:, j, i]
     ac.semilogx(f, g, color="k", lw=1.0, label="coherence" if fr.H.shape[2] == 1 else "partial coherence")
