@@ -333,9 +333,9 @@ def _fmt_matrix(M: Any) -> str:
 
 def render_html(context: Mapping[str, Any]) -> str:
     """``accommodation.html`` from :func:`report_context`."""
-    from ..report.html import _env
+    from ..report.html import jinja_environment
 
-    return _env().get_template("accommodation.html").render(**context)
+    return jinja_environment().get_template("accommodation.html").render(**context)
 
 
 def figure_pngs(result: AccommodationResult, dpi: int = 100) -> list[Any]:

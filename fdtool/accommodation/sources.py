@@ -294,7 +294,7 @@ def _config_source(ac: Any) -> Source:
 def _result_source(models: list[dict[str, Any]], outcome: Mapping[str, Any], aircraft: Any, estimates: str,
                    description: str) -> Source:
     from ..aircraft import load_aircraft
-    from ..sim.models import dimensional_derivatives
+    from ..sim.dimensional import dimensional_derivatives
 
     if aircraft is None:
         named = outcome.get("aircraft", "")

@@ -34,7 +34,7 @@ def freqresp_cmd(ctx: click.Context, log: str, inputs: tuple[str, ...], outputs:
                  windows: tuple[float, ...], fmin: float | None, fmax: float | None, points: int, overlap: float,
                  out_dir: str, no_figures: bool, overwrite: bool) -> None:
     """Frequency responses of the OUTPUT channels of LOG to its INPUT channels, written to OUT."""
-    from ..estimation.responses import frequency_response_file
+    from ..report.freqresp import frequency_response_file
 
     if len(segment) > 1:
         raise click.BadParameter("give at most one --segment (one record per frequency response)",

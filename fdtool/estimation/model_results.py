@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError
+from .covariance import apply_policy
 from .results import DerivativeTable
 from .whiteness import Whiteness
 
@@ -149,38 +150,44 @@ class ModelFitExtra:
 
 
 def stderr_table(names: Sequence[str], values: np.ndarray, cov_crb: np.ndarray, cov_colored: np.ndarray | None,
-                 cov_type: str, confidence: float, dof: int, method: str, units: Sequence[str], model: str,
-                 recipe_names: Sequence[str]) -> tuple[ModelDerivativeTable, np.ndarray, np.ndarray]:
-    """The table of a fit, choosing the covariance (``cov_type``) and flooring the corrected one.
+                 cov_type: str, confidence: float, n: float, n_params: int, method: str, units: Sequence[str],
+                 model: str, recipe_names: Sequence[str]) -> tuple[ModelDerivativeTable, np.ndarray, np.ndarray]:
+    """The table of a fit under the covariance policy (:func:`fdtool.estimation.covariance.apply_policy`).
 
-    The coloured-residual correction estimates a variance from the residuals'
-    autocorrelation; on short records that estimate is itself noisy and can fall
-    below the Cramér–Rao bound, which is sampling error (no estimator beats the
-    bound).  With ``cov_type = "colored"`` each standard error is therefore
-    max(corrected, Cramér–Rao), the covariance scaled to match; the raw values are
-    returned for ``extra``.
+    The Cramér–Rao bound is the conventional covariance of a maximum-likelihood fit and the
+    coloured-residual correction (Morelli) the corrected one; with ``cov_type = "colored"``
+    each standard error is floored at the bound (no estimator beats it; a corrected value
+    below it is sampling error of the residual autocorrelation), scaled by the small-sample
+    factor, and the intervals use the policy's effective degrees of freedom.  A fit without
+    the correction (the frequency domain) reports the bound.
+
+    Parameters
+    ----------
+    n : float
+        Independent data: residual samples times outputs (time domain), real equations
+        (frequency domain).
+    n_params : int
+        Parameters estimated, nuisance ones (initial states, biases, boundary terms) included.
 
     Returns
     -------
     (ModelDerivativeTable, numpy.ndarray, numpy.ndarray)
-        The table, the Cramér–Rao and the raw corrected standard errors.
+        The table, the Cramér–Rao and the raw corrected standard errors (NaN where not available).
     """
+    cov_crb = np.asarray(cov_crb, dtype=float)
     se_crb = np.sqrt(np.clip(np.diag(cov_crb), 0.0, None))
     se_crb = np.where(np.isnan(np.diag(cov_crb)), np.nan, se_crb)
-    if cov_colored is not None:
-        se_col = np.sqrt(np.clip(np.diag(cov_colored), 0.0, None))
-        se_col = np.where(np.isnan(np.diag(cov_colored)), np.nan, se_col)
-    else:
+    if cov_colored is None:
+        cov_type, cov_col = "conventional", cov_crb
         se_col = np.full(len(names), np.nan)
-    if cov_type == "colored" and cov_colored is not None:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = np.where(se_col > 0, np.maximum(se_col, se_crb) / se_col, 1.0)
-        k = np.where(np.isfinite(k), k, 1.0)
-        cov = cov_colored * np.outer(k, k)
-        se = np.fmax(se_col, se_crb)
-        used = "colored"
     else:
-        cov, se, used = cov_crb, se_crb, "conventional"
-    table = ModelDerivativeTable(tuple(names), values, se, se_crb, cov, int(dof), confidence, method, used,
-                                 tuple(units), model, tuple(recipe_names))
+        cov_col = np.array(cov_colored, dtype=float)
+        se_col = np.sqrt(np.clip(np.diag(cov_col), 0.0, None))
+        se_col = np.where(np.isnan(np.diag(cov_col)), np.nan, se_col)
+        # where the correction is not available the bound stands in (the floor would give it anyway)
+        bad = ~np.isfinite(se_col)
+        cov_col[bad, :], cov_col[:, bad] = cov_crb[bad, :], cov_crb[:, bad]
+    pol = apply_policy(cov_col, cov_crb, n, n_params, cov_type)
+    table = ModelDerivativeTable(tuple(names), values, pol.stderr, se_crb, pol.cov, int(pol.dof), confidence, method,
+                                 pol.cov_type, tuple(units), model, tuple(recipe_names))
     return table, se_crb, se_col

@@ -476,9 +476,9 @@ def _result(model: DynamicModel, mans: Sequence[Maneuver], layout: _Layout, ml: 
             method: str) -> EstimationResult:
     n_samples = sum(len(m) for m in mans)
     ny = model.n_outputs
-    dof = max(1, n_samples * ny - layout.n_free)
     table, se_crb, se_col = stderr_table(layout.names, ml.theta, ml.cov_crb, ml.cov_colored, st.cov_type,
-                                         st.confidence, dof, method, layout.units, model.name, layout.recipe)
+                                         st.confidence, n_samples * ny, layout.n_free, method, layout.units,
+                                         model.name, layout.recipe)
     notes = list(ml.warnings)
     Z = np.concatenate([m.outputs for m in mans])
     Y = np.concatenate(ml.predictions)
@@ -509,14 +509,15 @@ def _result(model: DynamicModel, mans: Sequence[Maneuver], layout: _Layout, ml: 
     t_all = np.concatenate([m.time for m in mans])
     stats = {
         "cost": ml.cost, "det_R": float(np.linalg.det(ml.R)), "r2": float(np.nanmean(r2s)), "n": n_samples,
-        "n_outputs": ny, "n_parameters": layout.n_free, "dof": dof, "iterations": ml.n_iter,
+        "n_outputs": ny, "n_parameters": layout.n_free, "dof": table.dof, "iterations": ml.n_iter,
         "converged": bool(ml.converged), "n_segments": len(mans),
     }
     return EstimationResult(
         model=model.name, method=method, table=table, fit=stats, time=t_all, measured=Z, modelled=Y,
         regressors=(), correlation=table.correlation,
         segments=tuple((float(m.time[0]), float(m.time[-1])) for m in mans), warnings=tuple(notes),
-        extra={"model_fit": extra_fit, "segment_slices": slices, "outputs": list(model.outputs),
-               "output_unit": ", ".join(u for u in extra_fit.output_units if u), "model_object": model,
+        stderr_colored=se_col, segment_slices=tuple(slices),
+        output_unit=", ".join(u for u in extra_fit.output_units if u),
+        extra={"model_fit": extra_fit, "outputs": list(model.outputs), "model_object": model,
                "maneuver_names": [m.name for m in mans]},
     )

@@ -425,7 +425,7 @@ def fit_frequency_output_error(model: Any, maneuvers: Sequence[Maneuver], settin
     units = [model.parameters[i].unit for i in free]
     recipe = [model.parameters[i].recipe_name for i in free]
     table, se_crb, se_col = stderr_table(names, ml.theta[:nf], cov, None, "conventional", st.confidence,
-                                         max(1, 2 * n_eq * len(outs) - pred.n_free), method, units, model.name, recipe)
+                                         2 * n_eq * len(outs), pred.n_free, method, units, model.name, recipe)
     notes += list(ml.warnings)
     # CIFER's rating against the measured frequency response of each maneuver
     from ..dsp.freqresp import frequency_response

@@ -8,12 +8,9 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = ["plot_bode", "plot_model_fit", "plot_prediction", "plot_whiteness", "plot_convergence",
            "model_fit_figures"]
@@ -126,7 +123,7 @@ def plot_model_fit(result: Any, ax: Sequence[Any] | None = None) -> Figure:
     units = list(getattr(fit, "output_units", ()) or [""] * len(outs))
     z, y, t = np.asarray(result.measured), np.asarray(result.modelled), np.asarray(result.time)
     fig, axs = _axes(ax, len(outs), (9.0, 1.6 * len(outs) + 0.8))
-    slices = [slice(a, b) for a, b in (result.extra or {}).get("segment_slices", [(0, len(t))])]
+    slices = [slice(a, b) for a, b in (result.segment_slices or [(0, len(t))])]
     x0 = 0.0
     for k, s in enumerate(slices):
         x = t[s] - t[s][0] + x0

@@ -23,12 +23,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from ..errors import DataQualityWarning  # noqa: E402
-from ..parallel import fork_start, local_processes  # noqa: E402
+from ..errors import DataQualityWarning
+from ..parallel import fork_start, local_processes
 
 #: matplotlib settings of every report figure (see the module notes)
 REPORT_STYLE = {"axes.titley": 1.0, "axes.titlepad": 4.0}
@@ -74,18 +72,6 @@ def _png(fig: Any, dpi: int) -> bytes:
     return buf.getvalue()
 
 
-def history_of(result: Any) -> Any:
-    """The recursive estimate history a result carries (``extra["history"]``), or None.
-
-    An :class:`fdtool.estimation.recursive.EstimateHistory` (anything with ``names``,
-    ``times``, ``values`` and ``stderr``).
-    """
-    h = (getattr(result, "extra", None) or {}).get("history")
-    if h is not None and all(hasattr(h, k) for k in ("names", "times", "values", "stderr")):
-        return h
-    return None
-
-
 def _render(make: Callable[[], Any], dpi: int) -> tuple[bytes | None, str]:
     """PNG of the figure ``make()`` draws, or ``(None, reason)`` when it cannot be drawn."""
     try:
@@ -118,6 +104,30 @@ def _flight_figures(flight: Any, segs: Sequence[Any], compat: Any) -> list[tuple
         out.append((("compat_residuals.png", "Data compatibility: residuals",
                      "Measured minus reconstructed outputs; with the instrument errors removed they should be "
                      "noise.", "compat"), lambda: plot_compat_residuals(compat)))
+    return out
+
+
+def _model_based_figures(r: Any) -> list[tuple[tuple[str, str, str, str], Callable[[], Any]]]:
+    """The figures of one model-based result (``oe``, ``fdoe``, ``tf``): ``((name, title, caption, section), make)``."""
+    from ..plotting.freqresp import plot_convergence, plot_model_fit, plot_whiteness
+
+    tag = f"{r.model}_{r.method}"
+    out: list[tuple[tuple[str, str, str, str], Callable[[], Any]]] = []
+    if r.time is not None:
+        out.append(((f"fit_{tag}.png", f"{r.model} ({r.method}): measured and model outputs",
+                     "Every fitted output measured (black) and simulated by the identified model (dashed), the "
+                     "maneuvers joined end to end.", "derivatives"), lambda: plot_model_fit(r)))
+        out.append(((f"whiteness_{tag}.png", f"{r.model} ({r.method}): residual autocorrelation",
+                     "Autocorrelation of each output's residuals with the 95 % band of white noise (±1.96/√N) and "
+                     "the Ljung–Box p-value; coloured residuals are why the corrected σ exceeds the Cramér–Rao "
+                     "bound.", "derivatives"), lambda: plot_whiteness(r)))
+    else:
+        out.append(((f"fit_{tag}.png", f"{r.model} ({r.method}): frequency response, measured and model",
+                     "Magnitude and phase of the measured frequency response with its random-error band and "
+                     "coherence, and the identified model's response.", "derivatives"), lambda: plot_model_fit(r)))
+    out.append(((f"convergence_{tag}.png", f"{r.model} ({r.method}): convergence",
+                 "Likelihood cost at each iteration of the Gauss–Newton / Levenberg–Marquardt search.",
+                 "derivatives"), lambda: plot_convergence(r)))
     return out
 
 
@@ -206,8 +216,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         Processes drawing the figures (default: :func:`fdtool.parallel.local_processes`).
     history : callable, optional
         ``history(result)`` -> the estimate history of a frequency-domain result
-        (:func:`fdtool.pipeline.estimate_history`), computed in the figure's job; a
-        result's own ``extra["history"]`` is used when it has one.
+        (:func:`fdtool.estimation.history.estimate_history`), computed in the figure's job.
     early : StartedFigures, optional
         The time-history and compatibility figures, started by :func:`start_flight_figures`
         while the derivatives were being estimated.
@@ -250,6 +259,10 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
         for r in rs:
             if r.measured is None or r.modelled is None:
                 continue
+            if "model_fit" in (r.extra or {}):  # oe, fdoe, tf: outputs (or Bode), whiteness, convergence
+                for spec, make in _model_based_figures(r):
+                    add(*spec, make)
+                continue
             if r.method == "fd":
                 add(f"fit_{model}_{r.method}.png", f"{model} (fd): magnitude and phase of the transforms",
                     "Measured and modelled finite Fourier transforms at the analysis frequencies, per maneuver "
@@ -261,17 +274,15 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
                     "(on long flights the worst-fitted maneuvers); residuals below.",
                     "derivatives", lambda r=r: plot_fit(r))
     for r in outcome.results:
-        h = history_of(r)
-        if h is None and (history is None or not r.has_history):
+        if history is None or not r.has_history:
             continue
         tr = {n: truth_d[n] for n in r.table.names if n in truth_d} or None
-        draw = (lambda h=h, tr=tr: plot_estimate_history(h, tr)) if h is not None else \
-            (lambda r=r, tr=tr: plot_estimate_history(history(r), tr))
+        draw = (lambda r=r, tr=tr: plot_estimate_history(history(r), tr))
         add(f"history_{r.model}_{r.method}.png", f"{r.model}: recursive frequency-domain estimate histories ± σ",
             "Estimates of the recursive Fourier transform as data accumulate, from the first maneuver of the "
             "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", draw, wait=h is None)
+            "history", draw, wait=True)
     render = functools.partial(_render, dpi=dpi)
     now = [i for i, w in enumerate(waits) if not w]
     later = [i for i, w in enumerate(waits) if w]

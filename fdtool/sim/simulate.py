@@ -25,6 +25,7 @@ from ..channels import CANONICAL
 from ..errors import ConfigError
 from ..flight import Channel, FlightData, ProcessingStep
 from ..version import __version__
+from .dimensional import dimensional_derivatives
 from .failures import (
     SurfaceFailure,
     apparent_derivatives,
@@ -38,7 +39,6 @@ from .models import (
     INPUTS,
     aero_derivatives,
     body_axis_derivatives,
-    dimensional_derivatives,
     flight_condition,
     has_longitudinal_aero,
     lateral_nondimensional_from_state_space,
@@ -99,10 +99,6 @@ def _noise_spec(noise: Any) -> Any:
             raise ConfigError(f"noise level must be within 0..1 (a fraction: 0.05 = 5 %), got {noise}")
         return SensorSpec(noise_level=float(noise))
     raise ConfigError(f"noise must be a level (0..1) or a SensorSpec, got {type(noise).__name__}")
-
-
-def _json_float(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 def simulate_flight(
@@ -386,8 +382,6 @@ def simulate_flight(
     return SimResult(measured, jsonable(truth), true_flight)
 
 
-
-
 def _mass_after(ac: AircraftConfig, drops: Sequence[Any]) -> AircraftConfig:
     """The config with the mass and inertia left after ``drops`` (payload releases)."""
     import dataclasses
@@ -440,7 +434,7 @@ def write_simulation(result: SimResult, path: str | Path, format: str | None = N
     import json
 
     from ..io import write
-    from ..io.atomic import atomic_write_text
+    from ..atomic import atomic_write_text
 
     p = Path(path)
     truth_path = _truth_path(p, overwrite)

@@ -90,7 +90,8 @@ def test_cli_estimate_method_oe(f4_linear, tmp_path, capsys):
     assert list(df.columns[:3]) == ["model", "parameter", "recipe_name"] and set(df.method) == {"oe"}
     doc = json.loads((tmp_path / "res" / "derivatives.json").read_text())
     assert doc["models"][0]["model_fit"]["converged"] is True
-    assert (tmp_path / "res" / "f4_lon_linear_oe_fit.png").exists()
+    for kind in ("fit", "whiteness", "convergence"):  # the model-based figures (fdtool.report.figures)
+        assert (tmp_path / "res" / "figures" / f"{kind}_f4_lon_linear_oe.png").exists(), kind
     code, out, err = _run(capsys, "estimate", str(log), "--aircraft", str(d / "f4.toml"), "--method", "oe",
                           "--segment", "0:20", "--out", str(tmp_path / "res2"))
     assert code == 2 and err.count("\n") == 1 and "estimation.model" in err and not (tmp_path / "res2").exists()

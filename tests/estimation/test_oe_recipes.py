@@ -1,8 +1,8 @@
 """The output-error reproductions of ../shared/recipes/jategaonkar-oem.md against independent implementations.
 
 Each test runs fdtool from the recipe's config and settings (``configs/recipes/``), the
-way ``configs/recipes/README.md`` runs it (:func:`fdtool.estimation.api.estimate_file`:
-read, map, resample, estimate), and an independent plain-numpy implementation of the
+way ``configs/recipes/README.md`` runs it (the command under the recipe's heading, the
+``fdtool estimate`` pipeline: read, map, resample, estimate, write ``derivatives.csv``), and an independent plain-numpy implementation of the
 same set-up written here: the data loaded with numpy/scipy, the model equations written
 out, its own RK4 (inputs averaged at the half steps, as FVSysID's ``ruku4``), its own
 Gauss–Newton with the diagonal R relaxed each iteration on forward-difference
@@ -15,14 +15,15 @@ relative.
 from __future__ import annotations
 
 import math
+import shlex
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import scipy.io as sio
 
-from fdtool.estimation.api import estimate_file
-from fdtool.settings import Settings
+from fdtool.cli.main import main
 
 pytestmark = pytest.mark.realdata
 
@@ -95,29 +96,47 @@ def gauss_newton(sim, Z, theta0, max_iter=40):
     return theta, np.sqrt(np.diag(np.linalg.inv(F)))
 
 
-def run_fdtool(repo: Path, paths, aircraft: str, settings: str, out: Path):
-    st = Settings.from_toml(repo / "configs" / "recipes" / settings)
-    run = estimate_file([str(p) for p in paths] if len(paths) > 1 else str(paths[0]),
-                        repo / "configs" / "recipes" / aircraft, out, settings=st, figures=False)
-    (res,) = run.results
-    frame = (out / "derivatives.csv").read_text().splitlines()
-    assert frame[0].split(",")[:3] == ["model", "parameter", "recipe_name"]
-    return res
+def readme_command(repo: Path, heading: str) -> list[str]:
+    """The words of the command under ``## heading`` of configs/recipes/README.md."""
+    text = (repo / "configs" / "recipes" / "README.md").read_text()
+    block = text.split(f"## {heading}\n", 1)[1].lstrip("\n")
+    assert block.startswith("```sh\n"), f"## {heading} is not followed directly by a sh block"
+    return shlex.split(block[len("```sh\n"):].split("```", 1)[0].replace("\\\n", " "))
 
 
-def compare(res, names, theta, sigma, convert=None):
-    t = res.table
+def run_fdtool(repo: Path, data: Path, heading: str, out: Path, monkeypatch) -> pd.DataFrame:
+    """Run the README's command of ``heading`` (from the repository root, ``../shared/flight-data`` the
+    fixture's folder, ``DIR`` = ``out``) and return fdtool's rows of ``derivatives.csv``."""
+    words = readme_command(repo, heading)
+    assert words[:2] == ["fdtool", "estimate"]
+    args = [w.replace("../shared/flight-data", str(data)) if w.startswith("../shared/flight-data") else
+            (str(out) if w == "DIR" else w) for w in words[1:]]
+    monkeypatch.chdir(repo)
+    try:
+        main(args + ["--no-figures"])
+    except SystemExit as e:  # a failure exits non-zero with its one-line error on stderr
+        assert e.code in (0, None), f"fdtool {' '.join(args)} exited {e.code}"
+    frame = pd.read_csv(out / "derivatives.csv", keep_default_na=False, na_values=[""])
+    assert list(frame.columns[:3]) == ["model", "parameter", "recipe_name"]
+    assert set(frame["method"]) == {"oe"}
+    return frame
+
+
+def compare(frame: pd.DataFrame, names, theta, sigma, convert=None):
+    assert list(frame["parameter"]) == list(names)
+    rows = frame.set_index("parameter")
     for n, v, s in zip(names, theta, sigma):
-        fv, fs = t.value(n), float(t.stderr_conventional[t.index(n)])
+        fv, fs = float(rows.at[n, "value"]), float(rows.at[n, "stderr_conventional"])
         if convert and n in convert:
             fv = convert[n](fv)
         assert fv == pytest.approx(v, rel=RTOL, abs=RTOL * s), f"{n}: fdtool {fv!r}, independent {v!r}"
         assert fs == pytest.approx(s, rel=RTOL), f"sigma of {n}: fdtool {fs!r}, independent {s!r}"
     # the table's sigma is the Cramér–Rao bound, as the recipe reports it
-    assert t.cov_type == "conventional"
+    assert set(frame["cov_type"]) == {"conventional"}
+    assert np.allclose(frame["stderr"], frame["stderr_conventional"], rtol=1e-12)
 
 
-def test_hfb320_output_error(flight_data_dir, repo_dir, tmp_path):
+def test_hfb320_output_error(flight_data_dir, repo_dir, tmp_path, monkeypatch):
     """Test case 4: nonlinear longitudinal model with thrust, x0 fixed, RK4 at the data rate."""
     path = flight_data_dir / "jategaonkar" / "hfb320_1_10.asc"
     d = np.loadtxt(path)
@@ -157,17 +176,16 @@ def test_hfb320_output_error(flight_data_dir, repo_dir, tmp_path):
              4.98218e-02, 1.89182e-02, -4.98586e-01, -2.58439e+01, -9.90687e-01]
     theta, sigma = gauss_newton(sim, Z, start)
     names = ["CD_0", "CD_u", "CD_alpha", "CL_0", "CL_u", "CL_alpha", "Cm_0", "Cm_u", "Cm_alpha", "Cm_q", "Cm_de"]
-    res = run_fdtool(repo_dir, [path], "hfb320.toml", "hfb320-oem.settings.toml", tmp_path / "out")
-    assert res.method == "oe" and res.table.names == tuple(names)
-    compare(res, names, theta, sigma)
-    assert dict(zip(res.table.names, res.table.recipe_names))["CD_u"] == "CDV"
+    frame = run_fdtool(repo_dir, flight_data_dir, "hfb320-oem", tmp_path / "out", monkeypatch)
+    compare(frame, names, theta, sigma)
+    assert dict(zip(frame["parameter"], frame["recipe_name"]))["CD_u"] == "CDV"
 
 
 def _attas(path: Path, name: str) -> np.ndarray:
     return sio.loadmat(str(path))[name]
 
 
-def test_attas_lateral_output_error(flight_data_dir, repo_dir, tmp_path):
+def test_attas_lateral_output_error(flight_data_dir, repo_dir, tmp_path, monkeypatch):
     """Test case 1: linear p, r model, measured beta as an input, five outputs with biases, x0 = 0."""
     jd = flight_data_dir / "jategaonkar"
     d = _attas(jd / "fAttasAilRud1.mat", "fAttasAilRud1")  # exactly fAttasAil1 followed by fAttasRud1
@@ -190,13 +208,12 @@ def test_attas_lateral_output_error(flight_data_dir, repo_dir, tmp_path):
     theta, sigma = gauss_newton(sim, Z, start)
     names = ["L_p", "L_r", "L_da", "L_dr", "L_beta", "N_p", "N_r", "N_da", "N_dr", "N_beta", "ay_p", "ay_r",
              "ay_da", "ay_dr", "ay_beta", "L_0", "N_0", "pdot_0", "rdot_0", "ay_0", "p_0", "r_0"]
-    res = run_fdtool(repo_dir, [jd / "fAttasAil1.mat", jd / "fAttasRud1.mat"], "attas.toml",
-                     "attas-tc1-oem.settings.toml", tmp_path / "out")
-    assert res.table.names == tuple(names) and len(res.time) == len(Z)
-    compare(res, names, theta, sigma)
+    frame = run_fdtool(repo_dir, flight_data_dir, "attas-tc1-oem", tmp_path / "out", monkeypatch)
+    assert set(frame["n"]) == {len(Z)}
+    compare(frame, names, theta, sigma)
 
 
-def test_attas_short_period_output_error(flight_data_dir, repo_dir, tmp_path):
+def test_attas_short_period_output_error(flight_data_dir, repo_dir, tmp_path, monkeypatch):
     """Test case 11: two maneuvers, shared Z0/M0, both started from the first sample of fAttasElv1."""
     jd = flight_data_dir / "jategaonkar"
     recs = [_attas(jd / f"{n}.mat", n) for n in ("fAttasElv1", "fAttasElv2")]
@@ -218,23 +235,18 @@ def test_attas_short_period_output_error(flight_data_dir, repo_dir, tmp_path):
              -3.18940e+00]
     theta, sigma = gauss_newton(sim, Z, start)
     names = ["Z_0", "Z_alpha", "Z_q", "Z_de", "M_0", "M_alpha", "M_q", "M_de"]
-    res = run_fdtool(repo_dir, [jd / "fAttasElv1.mat", jd / "fAttasElv2.mat"], "attas.toml",
-                     "attas-tc11-oem.settings.toml", tmp_path / "out")
-    assert res.table.names == tuple(names) and res.fit["n_segments"] == 2
+    frame = run_fdtool(repo_dir, flight_data_dir, "attas-tc11-oem", tmp_path / "out", monkeypatch)
+    assert set(frame["n"]) == {len(Z)}  # both maneuvers, every sample
     # fdtool's Z_q is the whole coefficient of q: the book's Zq is Z_q - 1 (same standard error)
-    compare(res, names, theta, sigma, convert={"Z_q": lambda v: v - 1.0})
+    compare(frame, names, theta, sigma, convert={"Z_q": lambda v: v - 1.0})
 
 
 def test_recipe_readme_commands(repo_dir):
     """configs/recipes/README.md has the three commands, each under its heading, naming existing configs."""
-    text = (repo_dir / "configs" / "recipes" / "README.md").read_text()
     for head in ("hfb320-oem", "attas-tc1-oem", "attas-tc11-oem"):
-        assert f"## {head}\n" in text
-        block = text.split(f"## {head}\n", 1)[1].lstrip("\n")
-        assert block.startswith("```sh\n"), f"## {head} is not followed directly by a sh block"
-        cmd = block[len("```sh\n"):].split("```", 1)[0]
-        assert cmd.strip().startswith("fdtool estimate ../shared/flight-data/")
-        for word in cmd.split():
+        words = readme_command(repo_dir, head)
+        assert words[:3] == ["fdtool", "estimate", words[2]] and words[2].startswith("../shared/flight-data/")
+        for word in words:
             if word.startswith("configs/"):
                 assert (repo_dir / word).exists(), word
-        assert "--out" in cmd
+        assert words[words.index("--out") + 1] == "DIR"

@@ -63,7 +63,7 @@ def test_linear_model_recovers_truth_with_own_biases_and_initial_states():
     assert list(df.columns[:3]) == ["model", "parameter", "recipe_name"] and df.recipe_name[0] == "Za"
     fit = res.extra["model_fit"]
     assert fit.converged and len(fit.whiteness) == 2 and fit.R.shape == (2, 2)
-    assert np.asarray(res.measured).shape == (600, 2) and res.extra["segment_slices"] == [(0, 300), (300, 600)]
+    assert np.asarray(res.measured).shape == (600, 2) and res.segment_slices == ((0, 300), (300, 600))
 
 
 def test_scopes_of_biases_and_initial_states():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,8 @@ import pytest
 from fdtool.cli.main import main
 from fdtool.flight import Channel, FlightData
 from fdtool.io import write
-from fdtool.pipeline import exit_code, process_flight, run_batch
+from fdtool.batch import exit_code, run_batch
+from fdtool.pipeline import process_flight
 from fdtool.settings import Settings
 
 CFG = """
@@ -73,9 +76,9 @@ def test_exit_codes_of_sets_of_flights(tmp_path: Path, cfg: Path):
     a = process_flight(tmp_path / "nope.csv", cfg)
     b = process_flight(_csv(tmp_path / "thin.csv"), cfg)
     assert exit_code([a, b]) == 2          # nothing could be done: input errors only
-    b.status, b.error_type = "failed", "EstimationError"
+    b = dataclasses.replace(b, status="failed", error_type="EstimationError")
     assert exit_code([a, b]) == 1          # a flight failed in the analysis
-    b.status = "ok"
+    b = dataclasses.replace(b, status="ok")
     assert exit_code([a, b]) == 1 and exit_code([b]) == 0
 
 
@@ -162,10 +165,11 @@ def test_outcome_files_that_are_not_outcomes(tmp_path: Path) -> None:
 
 
 def test_absurd_flight_length_refused_before_resampling(tmp_path: Path, cfg: Path) -> None:
-    """One stray time stamp a million seconds late would make the analysis grid 10^8 samples
-    (gigabytes): the flight fails with a message naming the length and the rate."""
+    """One stray time stamp 500,000 s late would make the analysis grid 5·10^7 samples
+    (gigabytes): the flight fails with a message naming the length and the rate.  (A stamp more
+    than 10 days from the rest is dropped by the readers already: fdtool.io._common.time_base.)"""
     t = np.arange(0, 5, 0.01)
-    t_bad = np.append(t, 1.0e6)
+    t_bad = np.append(t, 5.0e5)
     names = ("p", "q", "r", "ax", "ay", "az", "V", "alpha", "de")
     units = {"p": "rad/s", "q": "rad/s", "r": "rad/s", "ax": "m/s^2", "ay": "m/s^2", "az": "m/s^2", "V": "m/s",
              "alpha": "rad", "de": "rad"}

@@ -1,4 +1,8 @@
-"""``fdtool freqresp``: frequency responses of a log's outputs to its inputs, written as tables and Bode plots."""
+"""``fdtool freqresp``: frequency responses of a log's outputs to its inputs, written as tables and Bode plots.
+
+The one writer of ``freqresp.csv``, ``freqresp.json`` and ``bode_<output>_<input>.png``; the
+responses themselves are :func:`fdtool.dsp.freqresp.frequency_response`.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
+import json
 
+import numpy as np
+import pandas as pd
+
+from ..aircraft import load_aircraft
+from ..atomic import atomic_directory
+from ..channels import apply_mapping
+from ..dsp.freqresp import default_frequencies, frequency_response
 from ..errors import ConfigError, EstimationError, ReaderError
+from ..io import read
 
 
 @dataclass(frozen=True)
@@ -89,16 +101,6 @@ def frequency_response_file(path: Any, inputs: Sequence[str], outputs: Sequence[
     FdtoolError
         Missing file or channel, bad settings, a record too short.
     """
-    import json
-
-    import pandas as pd
-
-    from .. import read
-    from ..aircraft import load_aircraft
-    from ..channels import apply_mapping
-    from ..dsp.freqresp import default_frequencies, frequency_response
-    from ..io.atomic import atomic_directory
-
     out = Path(out_dir)
     if out.exists() and not overwrite:
         raise ConfigError(f"{out} exists; use --overwrite to replace it")
