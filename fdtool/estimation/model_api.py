@@ -14,7 +14,10 @@ Estimator settings come from the model's ``[fit]`` table over the ``[estimation]
 section's ``confidence`` and ``cov_type`` (and, for the frequency domain, its
 ``freq_min_hz``/``freq_max_hz``/``freq_step_hz``, the step widened to 1/T of the shortest
 maneuver if it is finer, and held inputs when the model holds them): the model's table
-is the more specific, as a recipe's set-up belongs with its model.  When equation-error results
+is the more specific, as a recipe's set-up belongs with its model.  ``verify = [k, ...]`` in that
+table holds maneuvers ``k`` (1 = the first) out of the fit and predicts each with the fitted
+parameters (:func:`fdtool.estimation.verify.predict_maneuver`: its initial states and own biases
+re-estimated, Theil's U per output), in ``extra["predictions"]``.  When equation-error results
 of the same flight are given, the output-error fit starts from their estimates of the
 parameters both name (the usual practice: Jategaonkar 2015 §4.15).
 """
@@ -43,6 +46,27 @@ def start_values(model: Any, previous: Sequence[EstimationResult]) -> dict[str, 
             if n in names and not is_bias_parameter(n) and np.isfinite(v):
                 out[n] = float(v)
     return out
+
+
+def held_out(fit_options: Any, n_ranges: int, where: str) -> tuple[int, ...]:
+    """0-based indices of the maneuvers ``verify`` (1-based numbers in the model's ``[fit]`` table) holds out.
+
+    Raises
+    ------
+    ConfigError
+        Not a list of maneuver numbers, a number out of range, or every maneuver held out.
+    """
+    v = (fit_options or {}).get("verify", ())
+    if isinstance(v, (bool, str)) or not isinstance(v, (list, tuple)) or \
+            not all(isinstance(k, int) and not isinstance(k, bool) for k in v):
+        raise ConfigError(f"{where}: verify = {v!r} must be a list of maneuver numbers (1 = the first)")
+    bad = [k for k in v if not 1 <= k <= n_ranges]
+    if bad:
+        raise ConfigError(f"{where}: verify = {list(v)}: maneuver {bad[0]} does not exist ({n_ranges} maneuver(s))")
+    hold = tuple(sorted({k - 1 for k in v}))
+    if len(hold) >= n_ranges:
+        raise ConfigError(f"{where}: verify = {list(v)} holds out every maneuver; none is left to fit")
+    return hold
 
 
 def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[float, float]],
@@ -79,6 +103,7 @@ def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[floa
     from ..dynamics import resolve_model
     from .output_error import OutputErrorSettings, fit_output_error, maneuvers_from_flight
     from .transfer import FrequencyFitSettings, fit_frequency_output_error
+    from .verify import predict_maneuver
 
     methods = [m for m in settings.methods if m in MODEL_METHODS]
     if not methods:
@@ -95,13 +120,18 @@ def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[floa
         ins, outs = (model.input,), (model.output,)
     else:
         ins, outs = model.inputs, model.outputs
+    # maneuvers held out of the fit and predicted with its parameters (verification, Theil's U)
+    hold = held_out(model.fit_options, len(ranges), where)
+    tests = [r for k, r in enumerate(ranges) if k in hold]
+    ranges = [r for k, r in enumerate(ranges) if k not in hold]
+    fit_options = {k: v for k, v in model.fit_options.items() if k != "verify"}
     results = []
     for method in methods:
         if method == "oe":
             if is_tf:
                 raise ConfigError(f"estimation.methods 'oe' needs a state-space model; {model.name!r} is a transfer "
                                   f"function (use 'tf')")
-            st = OutputErrorSettings.from_mapping(model.fit_options, where, OutputErrorSettings(
+            st = OutputErrorSettings.from_mapping(fit_options, where, OutputErrorSettings(
                 confidence=settings.confidence, cov_type=settings.cov_type))
             mans = maneuvers_from_flight(flight, model, ranges)
             res = fit_output_error(model, mans, st, start=start_values(model, previous) or None)
@@ -128,6 +158,11 @@ def estimate_model_based(flight: Any, aircraft: Any, ranges: Sequence[tuple[floa
                 st_f = dataclasses.replace(st_f, frequencies_hz=tuple(f for f in st_f.frequencies_hz if f < nyq))
             mans = maneuvers_from_flight(flight, None, ranges, inputs=ins, outputs=outs)
             res = fit_frequency_output_error(model, mans, st_f, method=method)
+        if tests:
+            held = (maneuvers_from_flight(flight, model, tests) if res.method == "oe" else
+                    maneuvers_from_flight(flight, None, tests, inputs=ins, outputs=outs))
+            preds = tuple(predict_maneuver(res, m) for m in held)
+            res = dataclasses.replace(res, extra={**res.extra, "predictions": preds})
         results.append(res)
         if on_result is not None:
             on_result(res)

@@ -109,7 +109,7 @@ def _flight_figures(flight: Any, segs: Sequence[Any], compat: Any) -> list[tuple
 
 def _model_based_figures(r: Any) -> list[tuple[tuple[str, str, str, str], Callable[[], Any]]]:
     """The figures of one model-based result (``oe``, ``fdoe``, ``tf``): ``((name, title, caption, section), make)``."""
-    from ..plotting.freqresp import plot_convergence, plot_model_fit, plot_whiteness
+    from ..plotting.freqresp import plot_convergence, plot_model_fit, plot_prediction, plot_whiteness
 
     tag = f"{r.model}_{r.method}"
     out: list[tuple[tuple[str, str, str, str], Callable[[], Any]]] = []
@@ -125,6 +125,11 @@ def _model_based_figures(r: Any) -> list[tuple[tuple[str, str, str, str], Callab
         out.append(((f"fit_{tag}.png", f"{r.model} ({r.method}): frequency response, measured and model",
                      "Magnitude and phase of the measured frequency response with its random-error band and "
                      "coherence, and the identified model's response.", "derivatives"), lambda: plot_model_fit(r)))
+    for k, pred in enumerate((r.extra or {}).get("predictions", ()), 1):
+        out.append(((f"prediction_{tag}_{k}.png", f"{r.model} ({r.method}): prediction of {pred.maneuver} (not fitted)",
+                     "A maneuver held out of the fit (verify in the model's [fit] table) predicted with the fitted "
+                     "parameters, its initial states and own biases re-estimated; Theil's U per output (below 0.3: "
+                     "good).", "derivatives"), lambda pred=pred: plot_prediction(pred)))
     out.append(((f"convergence_{tag}.png", f"{r.model} ({r.method}): convergence",
                  "Likelihood cost at each iteration of the Gauss–Newton / Levenberg–Marquardt search.",
                  "derivatives"), lambda: plot_convergence(r)))

@@ -119,6 +119,8 @@ def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
         for key in ("model_fit", "cifer"):  # the model-based methods' typed details (fdtool.estimation.model_results)
             if hasattr((r.extra or {}).get(key), "to_dict"):
                 d[key] = r.extra[key].to_dict()
+        if (r.extra or {}).get("predictions"):  # maneuvers held out of a model-based fit and predicted
+            d["verification"] = [p.to_dict() for p in r.extra["predictions"]]
         models.append(d)
     return dumps_json({"flight_id": flight_id, "models": models, "provenance": dict(provenance or {})})
 
@@ -168,6 +170,9 @@ def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -
         stats = [f"{k} = {_fmt(_num(r.fit[k]))}" for k in FIT_COLUMNS if k in r.fit]
         if stats:
             lines += ["", "Fit: " + ", ".join(stats) + "."]
+        for p in (r.extra or {}).get("predictions", ()):
+            lines += ["", f"Prediction of {p.maneuver} (not fitted), Theil's U: "
+                          + ", ".join(f"{o} {_fmt(u, 3)}" for o, u in zip(p.outputs, p.theil)) + "."]
         for w in r.warnings:
             lines.append(f"- warning: {w}")
         lines.append("")

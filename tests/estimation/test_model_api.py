@@ -143,3 +143,30 @@ def test_estimate_transfer_function_of_a_flight(f4_linear, tmp_path):
     sp = np.array([[A["Z_alpha"], A["Z_q"]], [A["M_alpha"], A["M_q"]]])
     wn2, two_zeta_wn = np.linalg.det(sp), -np.trace(sp)
     assert abs(r.table.value("a_0") - wn2) < 0.1 * wn2 and abs(r.table.value("a_1") - two_zeta_wn) < 0.2 * two_zeta_wn
+
+
+def test_verify_holds_a_maneuver_out_and_predicts_it(f4_linear, tmp_path, capsys):
+    """``verify = [2]`` in the model's [fit] table: fitted on the 3211, the doublet predicted (Theil's U)."""
+    sim, ac, d = f4_linear
+    models = tmp_path / "f4_models.toml"
+    models.write_text((d / "f4_models.toml").read_text() + "\n[dynamics.f4_lon_linear.fit]\nverify = [2]\n")
+    st = EstimationSettings(methods=("oe",), model=f"{models}:f4_lon_linear")
+    (r,) = _quiet(estimate, sim.flight, ac, [(0.0, 10.0), (10.0, 20.0)], st)
+    assert r.fit["n_segments"] == 1 and r.segments[0][1] <= 10.0  # fitted on the first maneuver only
+    (pred,) = r.extra["predictions"]
+    assert pred.maneuver == "10.00-20.00 s" and pred.outputs == ("alpha", "V", "q", "theta")
+    # an exact model with 5 % noise predicts the other maneuver well
+    assert pred.good and max(pred.theil) < 0.3
+    log = write(sim.flight, tmp_path / "flight.csv")
+    code, out, err = _run(capsys, "estimate", str(log), "--aircraft", str(d / "f4.toml"), "--method", "oe",
+                          "--set", f"estimation.model={models}:f4_lon_linear", "--segment", "0:10",
+                          "--segment", "10:20", "--set", "compat.enabled=false", "--out", str(tmp_path / "res"))
+    assert code == 0, err
+    doc = json.loads((tmp_path / "res" / "derivatives.json").read_text())
+    assert [v["maneuver"] for v in doc["models"][0]["verification"]] == ["10.00-20.00 s"]
+    assert (tmp_path / "res" / "figures" / "prediction_f4_lon_linear_oe_1.png").exists()
+    assert "Prediction of 10.00-20.00 s (not fitted)" in (tmp_path / "res" / "derivatives.md").read_text()
+    for bad, msg in (("[3]", "maneuver 3 does not exist"), ("[1, 2]", "every maneuver"), ('"2"', "list of")):
+        models.write_text((d / "f4_models.toml").read_text() + f"\n[dynamics.f4_lon_linear.fit]\nverify = {bad}\n")
+        with pytest.raises(ConfigError, match=msg):
+            _quiet(estimate, sim.flight, ac, [(0.0, 10.0), (10.0, 20.0)], st)
