@@ -52,15 +52,34 @@ def test_flight_is_canonical_si_and_uniform(f4_noisy) -> None:
     assert np.median(f.values("az")) == pytest.approx(-9.8, abs=0.2)
 
 
-def test_noise_statistics_follow_seed000_convention(f4_noisy) -> None:
+def test_noise_is_scaled_from_the_excitation_about_trim(f4_noisy) -> None:
     true, meas = f4_noisy.true_flight, f4_noisy.flight
-    # control deflections carry no noise; states carry sigma = level (max - min)/3 (at the vane: lever arm)
+    ie = f4_noisy.truth["instrument_errors"]
+    # control deflections carry no noise; states carry sigma = level x RMS excursion from trim over the
+    # maneuvers and their 3 s free response (doublets at 1-3 s and 4-6 s: one window, 1 s to the end)
     assert np.array_equal(true.values("de"), meas.values("de"))
-    for n in ("q", "theta", "V"):
-        sigma = 0.05 * np.ptp(true.values(n)) / 3
-        assert f4_noisy.truth["instrument_errors"]["noise_sigma"][n] == pytest.approx(sigma, rel=1e-6)
+    assert ie["noise_scale"] == "excitation" and ie["excitation_windows_s"] == [[1.0, 8.0]]
+    t = true.time
+    inside = t >= 1.0
+    trim = f4_noisy.truth["flight_condition"]["trim"]
+    for n, x0 in (("q", 0.0), ("theta", trim["theta_rad"]), ("p", 0.0)):
+        sigma = 0.05 * np.sqrt(np.mean((true.values(n)[inside] - x0) ** 2))
+        assert ie["noise_sigma"][n] == pytest.approx(sigma, rel=1e-9), n
         resid = meas.values(n) - true.values(n)
         assert np.std(resid) == pytest.approx(sigma, rel=0.12)  # 401 samples: ±3.5 sigma of the estimate
+    # the pitot is away from the CG (lever arm): its airspeed is referred to the trim airspeed
+    V0 = f4_noisy.truth["flight_condition"]["V_mps"]
+    assert ie["noise_sigma"]["V"] == pytest.approx(0.05 * np.sqrt(np.mean((true.values("V")[inside] - V0) ** 2)),
+                                                   rel=0.05)
+
+
+def test_seed000_range_noise_stays_available() -> None:
+    spec = SensorSpec(noise_level=0.05, noise_scale="range", lever_arms=False)
+    r = simulate_flight("f4", SPEC, 8.0, dt=0.02, noise=spec, seed=7, fidelity="linear")
+    for n in ("q", "theta", "V"):
+        sigma = 0.05 * np.ptp(r.true_flight.values(n)) / 3
+        assert r.truth["instrument_errors"]["noise_sigma"][n] == pytest.approx(sigma, rel=1e-12)
+    assert r.truth["noise"]["noise_scale"] == "range"
 
 
 def test_same_seed_same_numbers_other_seed_other_noise() -> None:
@@ -169,6 +188,7 @@ def test_cli_refuses_to_overwrite(tmp_path) -> None:
     (["--input", "de:doublet@x"], "start time"),
     (["--turbulence", "stormy"], "--turbulence"),
     (["--rate", "0"], "--rate"),
+    (["--autopilot", "always"], "--autopilot"),
 ])
 def test_cli_bad_input_one_line_exit_2(extra, match, tmp_path) -> None:
     r = _run([*CLI, *extra, "-o", "f.csv"], tmp_path)
@@ -176,6 +196,22 @@ def test_cli_bad_input_one_line_exit_2(extra, match, tmp_path) -> None:
     assert match in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_cli_departure_is_warned_and_stated_and_the_autopilot_holds(tmp_path) -> None:
+    base = ["simulate", "--aircraft", F4, "--input", "de:doublet@5,width=1,amp=0.5", "--duration", "250",
+            "--rate", "10", "--fidelity", "linear"]
+    r = _run([*base, "--autopilot", "off", "-o", "open.csv"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "fdtool: warning: open: simulated flight left its flight condition at t = " in r.stderr
+    assert "DEPARTED at" in r.stdout and "autopilot: off" in r.stdout
+    truth = json.loads((tmp_path / "open.csv.truth.json").read_text())
+    assert truth["departure"]["channel"] == "V" and truth["warnings"] == [truth["departure"]["message"]]
+    r = _run([*base, "-o", "held.csv"], tmp_path)  # auto: 250 s is a long flight
+    assert r.returncode == 0 and "warning" not in r.stderr, r.stderr
+    assert "autopilot: between: longitudinal (de, throttle); lateral (da, dr)" in r.stdout
+    truth = json.loads((tmp_path / "held.csv.truth.json").read_text())
+    assert truth["departure"] is None and truth["autopilot"]["disengaged_s"] == [[5.0, 10.0]]
 
 
 def test_cli_unknown_suffix_needs_format(tmp_path) -> None:
