@@ -73,6 +73,18 @@ STAGE_CHANNELS: dict[str, tuple[str, ...]] = {"maneuvers": (), "compat": COMPAT_
                                               "estimate": REQUIRED_CHANNELS, "report": REQUIRED_CHANNELS}
 
 
+def stage_channels(stop_after: str, settings: Settings) -> tuple[str, ...]:
+    """Canonical channels a run up to ``stop_after`` needs (:data:`STAGE_CHANNELS`), except that a run
+    whose methods are all model-based (``oe``, ``fdoe``, ``tf``) needs only what its dynamic model
+    reads, which the fit checks naming the channel (an HFB-320 longitudinal log has no ``p``)."""
+    from .estimation.model_api import MODEL_METHODS
+
+    need = STAGE_CHANNELS[stop_after]
+    if need == REQUIRED_CHANNELS and all(m in MODEL_METHODS for m in settings.estimation.methods):
+        return ()
+    return need
+
+
 class PipelineError(FdtoolError):
     """A pipeline stage failed for a flight (the class :func:`identify` raises for an unknown error type)."""
 
@@ -259,11 +271,12 @@ def process_flight(
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
-        return _process_flight(Path(path), aircraft, settings or Settings(), out_dir, dest, overwrite,
+        where = [Path(p) for p in path] if isinstance(path, (list, tuple)) else Path(path)
+        return _process_flight(where, aircraft, settings or Settings(), out_dir, dest, overwrite,
                                command_line, stop_after)
 
 
-def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings: Settings,
+def _process_flight(path: Path | list[Path], aircraft: AircraftConfig | str | Path, settings: Settings,
                     out_dir: str | Path | None, dest: str | Path | None, overwrite: bool, command_line: str,
                     stop_after: str) -> FlightOutcome:
     """:func:`process_flight` (its BLAS thread limit set): the stages, one after the other."""
@@ -304,7 +317,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
         # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
         # without them (on the ranges given, or the whole flight)
-        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=STAGE_CHANNELS[stop_after],
+        flight, rate = prepare_flight(raw, ac, settings, _input_name(path), rec, required=stage_channels(stop_after, settings),
                                       need_controls=stop_after != "compat")
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)
@@ -320,7 +333,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         if upto >= STAGES.index("compat"):
             if not usable:
                 raise EstimationError(
-                    f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
+                    f"{_input_name(path)}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
             if settings.compat.enabled or stop_after == "compat":
                 with rec.step("compat"):
@@ -336,13 +349,13 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
                 results = estimate(flight, ac, usable, settings.estimation,
                                    on_result=jobs.fitted if jobs is not None else None)
             if not results:
-                raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
+                raise EstimationError(f"{_input_name(path)}: the estimator returned no model for the {len(usable)} maneuver(s)")
             for r in results:
                 rec.warnings.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
 
         def outcome(**kw: Any) -> FlightOutcome:
             return FlightOutcome(
-                flight_id=rec.flight_id, input_path=str(path), status="ok", warnings=unique_warnings(rec.warnings),
+                flight_id=rec.flight_id, input_path=_input_name(path), status="ok", warnings=unique_warnings(rec.warnings),
                 timings=dict(rec.timings), command_line=command_line, results=tuple(results),
                 segments=tuple(segments), compat=compat, flight=flight, last_stage=stop_after,
                 summary=_summary(logged, flight, segments, usable, results, rate), **prov, **kw)
@@ -353,7 +366,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         rec.stage = "report"
         log.info("%s: writing %s", rec.flight_id, "report" if stop_after == "report" else "outputs")
         with atomic_directory(folder, overwrite=overwrite, lock=lock) as tmp:
-            written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=load_truth(path),
+            written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=load_truth(path[0] if isinstance(path, list) else path),
                                            jobs=jobs)
             jobs = None
             rec.warnings.extend(written.warnings)
@@ -365,7 +378,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
     except (FdtoolError, OSError) as e:
         if isinstance(e, OSError) and not isinstance(e, FdtoolError):
             # the disk, not the analysis: writing the results (full, read-only) or reading the log
-            e = (OutputError if rec.stage in ("output", "report") else ReaderError)(os_error(e, str(path)))
+            e = (OutputError if rec.stage in ("output", "report") else ReaderError)(os_error(e, _input_name(path)))
         error, error_type = one_line(e), type(e).__name__
     except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
         tb = traceback.extract_tb(e.__traceback__)
@@ -379,7 +392,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             lock.release()
     rec.timings["total"] = time.perf_counter() - t_all
     log.debug("%s: failed in %s: %s", rec.flight_id, rec.stage, error)
-    return FlightOutcome(flight_id=rec.flight_id, input_path=str(path), status="failed", error=error,
+    return FlightOutcome(flight_id=rec.flight_id, input_path=_input_name(path), status="failed", error=error,
                          error_type=error_type, stage=rec.stage, warnings=unique_warnings(rec.warnings),
                          timings=dict(rec.timings), command_line=command_line, segments=tuple(segments),
                          last_stage=stop_after, **prov)
@@ -473,6 +486,11 @@ def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Se
     elif settings.compat.apply and compat.corrected is not None:
         flight = compat.corrected
     return compat, flight
+
+
+def _input_name(path: Path | list[Path]) -> str:
+    """The input as one string: the path, or the record files joined by spaces."""
+    return " ".join(map(str, path)) if isinstance(path, list) else str(path)
 
 
 def _prefixed(stage: str, message: Any) -> str:
@@ -576,4 +594,4 @@ def error_of(outcome: FlightOutcome) -> FdtoolError:
 __all__ = ["FlightOutcome", "INPUT_ERRORS", "MAX_ANALYSIS_SAMPLES", "PipelineError", "SCALE_PLAUSIBLE", "STAGES",
            "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
            "error_of", "estimate_history", "find_maneuvers", "flight_id_of", "identify", "implausible_corrections",
-           "merge_ranges", "prepare_flight", "process_flight"]
+           "merge_ranges", "prepare_flight", "process_flight", "stage_channels"]

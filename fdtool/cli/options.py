@@ -93,10 +93,11 @@ def set_option(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def method_option(f: Callable[..., Any]) -> Callable[..., Any]:
-    """``--method ee|fd|both`` as ``method``."""
-    return click.option("--method", type=click.Choice(["ee", "fd", "both"]), default=None,
-                        help="Estimation method(s): equation error, frequency domain or both "
-                             "(default: the settings').")(f)
+    """``--method ee|fd|both|oe|fdoe|tf`` as ``method``."""
+    return click.option("--method", type=click.Choice(["ee", "fd", "both", "oe", "fdoe", "tf"]), default=None,
+                        help="Estimation method(s): equation error, frequency domain or both (default: the "
+                             "settings'); oe, fdoe, tf: output error, frequency-domain output error, transfer "
+                             "function of the dynamic model estimation.model names.")(f)
 
 
 def overwrite_option(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -175,9 +176,11 @@ def command_line(name: str, args: Sequence[Any]) -> str:
     return shlex.join(["fdtool", name, *map(str, args)])
 
 
-def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: Any, overwrite: bool,
+def run_stage(ctx: click.Context, log: str | list[str], aircraft: str, out: str, settings: Any, overwrite: bool,
               stop_after: str) -> Any:
     """The stage commands' library call: the pipeline up to ``stop_after``, written into ``--out``.
+
+    ``log`` is one log, or a list of files read as the records of one analysis.
 
     A failed flight exits like ``fdtool identify`` (status 2 for an input error, 1 for an
     analysis that failed), with its one-line error on stderr.
@@ -190,9 +193,11 @@ def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: A
     from ..outcome import INPUT_ERRORS
     from ..pipeline import error_of, process_flight
 
-    check_log(log)
+    logs = list(log) if isinstance(log, list) else [log]
+    for each in logs:
+        check_log(each)
     o = process_flight(log, aircraft, settings, overwrite=overwrite,
-                       command_line=command_line(ctx.info_name or stop_after, [log]), stop_after=stop_after,
+                       command_line=command_line(ctx.info_name or stop_after, logs), stop_after=stop_after,
                        dest=out)
     if not o.ok:
         if (ctx.obj or {}).get("debug"):

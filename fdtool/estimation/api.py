@@ -29,6 +29,7 @@ from ..settings import EstimationSettings
 from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2, Segment, as_segment
 from .coefficients import CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients
 from .covariance import COV_TYPES, apply_policy
+from .model_api import MODEL_METHODS, estimate_model_based
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
 from .results import DerivativeTable, EstimationResult, is_bias_parameter
@@ -41,9 +42,13 @@ EXCITE_RATE_RADPS = np.radians(3.0)
 
 def check_settings(settings: EstimationSettings) -> None:
     """Raise :class:`ConfigError` naming the first bad ``[estimation]`` setting."""
-    bad = [m for m in settings.methods if m not in ("ee", "fd")]
+    bad = [m for m in settings.methods if m not in ("ee", "fd") + MODEL_METHODS]
     if bad or not settings.methods:
-        raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee' and/or 'fd'")
+        raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee', 'fd', 'oe', 'fdoe' and/or 'tf'")
+    model_based = [m for m in settings.methods if m in MODEL_METHODS]
+    if model_based and not settings.model:
+        raise ConfigError(f"estimation.methods {model_based} need estimation.model (a [dynamics.<name>] table of the "
+                          f"aircraft config, or a model file)")
     if settings.cov_type not in COV_TYPES:
         raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
     if not 0.0 < settings.confidence < 1.0:
@@ -406,6 +411,9 @@ def estimate(
         raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
                               "find some")
     windows = estimation_ranges(flight, segments, settings)
+    if not any(m in settings.methods for m in ("ee", "fd")):
+        # model-based methods only: no coefficients, no regression (fdtool.estimation.model_api)
+        return estimate_model_based(flight, aircraft, windows, settings, on_result=on_result)
     datas = segment_coefficients(flight, aircraft, windows, **preprocessing_options(settings))
     seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
     axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]
@@ -454,4 +462,8 @@ def estimate(
                 on_result(r)
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
+    if any(m in settings.methods for m in MODEL_METHODS):
+        # the model-based fits start from the equation-error estimates of the parameters they share
+        results += estimate_model_based(flight, aircraft, windows, settings,
+                                        previous=[r for r in results if r.method == "ee"], on_result=on_result)
     return results

@@ -71,9 +71,15 @@ def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
             f[k] = _num(r.fit.get(k)) if k in r.fit else float("nan")
         frames.append(f)
     cols = list(TABLE_COLUMNS) + ["cov_type"] + list(FIT_COLUMNS)
+    if any("recipe_name" in f.columns for f in frames):
+        # the model-based fits name each parameter as the reference analysis does, beside fdtool's name
+        cols.insert(cols.index("parameter") + 1, "recipe_name")
     if not frames:
         return pd.DataFrame(columns=cols)
-    return pd.concat(frames, ignore_index=True)[cols]
+    out = pd.concat(frames, ignore_index=True)
+    if "recipe_name" in cols:
+        out["recipe_name"] = out["recipe_name"].fillna("")
+    return out[cols]
 
 
 def derivatives_csv(results: Sequence[EstimationResult]) -> str:
@@ -110,6 +116,11 @@ def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
             d["regressor_correlation"] = {"regressors": list(r.regressors),
                                           "matrix": np.asarray(r.correlation).tolist()}
         d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
+        for key in ("model_fit", "cifer"):  # the model-based methods' typed details (fdtool.estimation.model_results)
+            if hasattr((r.extra or {}).get(key), "to_dict"):
+                d[key] = r.extra[key].to_dict()
+        if (r.extra or {}).get("predictions"):  # maneuvers held out of a model-based fit and predicted
+            d["verification"] = [p.to_dict() for p in r.extra["predictions"]]
         models.append(d)
     return dumps_json({"flight_id": flight_id, "models": models, "provenance": dict(provenance or {})})
 
@@ -159,6 +170,9 @@ def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -
         stats = [f"{k} = {_fmt(_num(r.fit[k]))}" for k in FIT_COLUMNS if k in r.fit]
         if stats:
             lines += ["", "Fit: " + ", ".join(stats) + "."]
+        for p in (r.extra or {}).get("predictions", ()):
+            lines += ["", f"Prediction of {p.maneuver} (not fitted), Theil's U: "
+                          + ", ".join(f"{o} {_fmt(u, 3)}" for o, u in zip(p.outputs, p.theil)) + "."]
         for w in r.warnings:
             lines.append(f"- warning: {w}")
         lines.append("")
