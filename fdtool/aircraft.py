@@ -9,6 +9,9 @@ An aircraft config is a TOML file (see ``configs/``)::
     wing_area_m2 = 49.24
     span_m = 11.80
     chord_m = 4.877
+    moment_reference_m = [0.0, 0.0, 0.0]  # moments about this point (default: the CG)
+    rate_normalization = "2V"         # p̂ = p b/2V, q̂ = q c̄/2V ("V": q c̄/V)
+    lateral_reference = "span"        # Cl, Cn and p̂, r̂ on b ("half_span": b/2)
     [mass]
     mass_kg = 17690.0
     Ixx_kgm2 = 33895.0
@@ -30,6 +33,10 @@ An aircraft config is a TOML file (see ``configs/``)::
     Cm_alpha = -0.4
     [propulsion]
     thrust_channel = "thrust"         # canonical channel with thrust along body x, N (optional)
+    [[propulsion.engines]]            # or: engines, each its own thrust channel (differential thrust)
+    position_m = [-1.343, -2.990, -0.652]
+    incidence_deg = 0.0               # thrust line pitched nose-up
+    thrust_channel = "thrust_left"
 
 Unknown top-level tables are kept in :attr:`AircraftConfig.extra` (the
 simulator keeps its model data under ``[sim]``); unknown keys inside the known
@@ -61,10 +68,15 @@ class Sensor:
         Position in body axes (x fwd, y right, z down), m, relative to the reference point.
     delay_s : float
         Known time delay of the sensor, s (0 if unknown).
+    bias : tuple of float, optional
+        Known instrument bias of a three-axis sensor (``accelerometer``: ax, ay, az in
+        m/s²; ``rate_gyro``: p, q, r in rad/s), subtracted from the logged signals before
+        the coefficients are formed (a legacy analysis's flight-path reconstruction).
     """
 
     position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     delay_s: float = 0.0
+    bias: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -102,6 +114,13 @@ class AircraftConfig:
         Other tables of the file (``[sim]``...), kept as read.
     path : str
         File the config was read from ("" if built in code).
+    moment_reference_m : tuple of float, optional
+        Point the moment coefficients are taken about, body axes relative to the reference
+        point (as ``cg_m``), m; None: the CG.
+    rate_normalization : {"2V", "V"}
+        Nondimensional rates p̂ = p l/(kV), q̂ = q c̄/(kV) with k = 2 (default) or 1.
+    lateral_reference : {"span", "half_span"}
+        Reference length l of Cl, Cn, p̂ and r̂: the span b (default) or b/2.
     """
 
     name: str
@@ -123,6 +142,9 @@ class AircraftConfig:
     source: str = ""
     extra: Mapping[str, Any] = field(default_factory=dict)
     path: str = ""
+    moment_reference_m: tuple[float, float, float] | None = None
+    rate_normalization: str = "2V"
+    lateral_reference: str = "span"
 
     # -- derived ------------------------------------------------------------
     @property
@@ -131,6 +153,36 @@ class AircraftConfig:
         return np.array(
             [[self.Ixx_kgm2, 0.0, -self.Ixz_kgm2], [0.0, self.Iyy_kgm2, 0.0], [-self.Ixz_kgm2, 0.0, self.Izz_kgm2]]
         )
+
+    @property
+    def lateral_length_m(self) -> float:
+        """Reference length of Cl, Cn, p̂, r̂, m: the span or half of it (:attr:`lateral_reference`)."""
+        return self.span_m / 2.0 if self.lateral_reference == "half_span" else self.span_m
+
+    @property
+    def rate_divisor(self) -> float:
+        """k of p̂ = p l/(kV), q̂ = q c̄/(kV): 2 (``"2V"``) or 1 (``"V"``)."""
+        return 1.0 if self.rate_normalization == "V" else 2.0
+
+    @property
+    def moment_arm_m(self) -> np.ndarray:
+        """Moment reference point relative to the CG, body axes, m (zero when it is the CG)."""
+        if self.moment_reference_m is None:
+            return np.zeros(3)
+        return np.asarray(self.moment_reference_m, dtype=float) - np.asarray(self.cg_m, dtype=float)
+
+    def conventions(self) -> dict[str, Any]:
+        """The normalisation and reference point in force, in words and numbers (for tables and reports)."""
+        k = "V" if self.rate_normalization == "V" else "2V"
+        lname = "(b/2)" if self.lateral_reference == "half_span" else "b"
+        return {
+            "rate_normalization": f"p̂ = p·{lname}/{k}, q̂ = q·c̄/{k}, r̂ = r·{lname}/{k}",
+            "lateral_reference": self.lateral_reference,
+            "lateral_length_m": self.lateral_length_m,
+            "chord_m": self.chord_m,
+            "moment_reference": ("CG" if self.moment_reference_m is None else
+                                 f"{[round(float(x), 6) for x in self.moment_arm_m]} m from the CG (body axes)"),
+        }
 
     def sensor_position(self, name: str) -> np.ndarray:
         """Position of sensor ``name`` relative to the CG, body axes, m (zero if not configured)."""
@@ -178,15 +230,15 @@ class AircraftConfig:
                 raise ConfigError(f"{where}: {tname}.{key} must be a positive number, got {t[key]!r}")
             return v
 
-        def vec3(v: Any, key: str) -> tuple[float, float, float]:
+        def vec3(v: Any, key: str, unit: str = "m") -> tuple[float, float, float]:
             try:
                 arr = tuple(float(x) for x in v) if not isinstance(v, (str, bytes)) else ()
             except (TypeError, ValueError, OverflowError):
                 arr = ()
             if len(arr) != 3:
-                raise ConfigError(f"{where}: {key} must be a list of three numbers (m), got {v!r}")
+                raise ConfigError(f"{where}: {key} must be a list of three numbers ({unit}), got {v!r}")
             if not all(np.isfinite(arr)):
-                raise ConfigError(f"{where}: {key} must be three finite numbers (m), got {v!r}")
+                raise ConfigError(f"{where}: {key} must be three finite numbers ({unit}), got {v!r}")
             return arr  # type: ignore[return-value]
 
         def finite(tname: str, k: str, v: Any) -> float:
@@ -199,7 +251,8 @@ class AircraftConfig:
             return x
 
         check_keys("aircraft", {"name", "source", "description"})
-        check_keys("geometry", {"wing_area_m2", "span_m", "chord_m"})
+        check_keys("geometry", {"wing_area_m2", "span_m", "chord_m", "moment_reference_m", "rate_normalization",
+                                "lateral_reference"})
         check_keys("mass", {"mass_kg", "Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2", "Ixz_kgm2", "cg_m"})
         ac = table("aircraft")
         name = str(ac.get("name", Path(where).stem if where else "aircraft"))
@@ -207,14 +260,16 @@ class AircraftConfig:
         for sname, s in table("sensors").items():
             if not isinstance(s, Mapping):
                 raise ConfigError(f"{where}: [sensors.{sname}] must be a table")
-            unknown = set(s) - {"position_m", "delay_s"}
+            unknown = set(s) - {"position_m", "delay_s", "bias"}
             if unknown:
                 raise ConfigError(f"{where}: unknown key(s) in [sensors.{sname}]: {', '.join(sorted(unknown))}")
             delay = finite(f"sensors.{sname}", "delay_s", s.get("delay_s", 0.0))
             if delay < 0:
                 raise ConfigError(f"{where}: sensors.{sname}.delay_s = {delay!r} must be >= 0 s "
                                   f"(a sensor reports after the event, never before)")
-            sensors[sname] = Sensor(vec3(s.get("position_m", (0, 0, 0)), f"sensors.{sname}.position_m"), delay)
+            bias = vec3(s["bias"], f"sensors.{sname}.bias", "SI units") if "bias" in s else None
+            sensors[sname] = Sensor(vec3(s.get("position_m", (0, 0, 0)), f"sensors.{sname}.position_m"), delay,
+                                    bias)
         aero = {k: finite("aero", k, v) for k, v in table("aero").items()}
         fc = {k: finite("flight_condition", k, v) for k, v in table("flight_condition").items()}
         known = {"aircraft", "geometry", "mass", "sensors", "channels", "controls", "flight_condition", "aero", "propulsion"}
@@ -225,6 +280,18 @@ class AircraftConfig:
         if ixx * izz - ixz * ixz <= 0:
             raise ConfigError(f"{where}: the inertia is not positive definite: Ixx_kgm2 * Izz_kgm2 - Ixz_kgm2^2 = "
                               f"{ixx * izz - ixz * ixz:.4g} must be > 0 (check Ixz_kgm2 = {ixz:g})")
+        geo = table("geometry")
+        rate_norm = geo.get("rate_normalization", "2V")
+        if rate_norm not in ("2V", "V"):
+            raise ConfigError(f"{where}: geometry.rate_normalization = {rate_norm!r}: use \"2V\" (q c/2V) or \"V\" (q c/V)")
+        lat_ref = geo.get("lateral_reference", "span")
+        if lat_ref not in ("span", "half_span"):
+            raise ConfigError(f"{where}: geometry.lateral_reference = {lat_ref!r}: use \"span\" or \"half_span\"")
+        mref = (vec3(geo["moment_reference_m"], "geometry.moment_reference_m") if "moment_reference_m" in geo
+                else None)
+        propulsion = dict(table("propulsion"))
+        if "engines" in propulsion:
+            propulsion["engines"] = _engines(propulsion["engines"], where, vec3, finite)
         return cls(
             name=name,
             wing_area_m2=num("geometry", "wing_area_m2"),
@@ -241,22 +308,32 @@ class AircraftConfig:
             controls={str(k): str(v) for k, v in table("controls").items()},
             flight_condition=fc,
             aero=aero,
-            propulsion=dict(table("propulsion")),
+            propulsion=propulsion,
             source=str(ac.get("source", "")),
             extra={k: v for k, v in d.items() if k not in known},
             path=where if where != "aircraft config" else "",
+            moment_reference_m=mref,
+            rate_normalization=str(rate_norm),
+            lateral_reference=str(lat_ref),
         )
 
     def to_dict(self) -> dict[str, Any]:
         """Nested tables as in the TOML file."""
         d: dict[str, Any] = {
             "aircraft": {"name": self.name, **({"source": self.source} if self.source else {})},
-            "geometry": {"wing_area_m2": self.wing_area_m2, "span_m": self.span_m, "chord_m": self.chord_m},
+            "geometry": {"wing_area_m2": self.wing_area_m2, "span_m": self.span_m, "chord_m": self.chord_m,
+                         **({"moment_reference_m": list(self.moment_reference_m)}
+                            if self.moment_reference_m is not None else {}),
+                         **({"rate_normalization": self.rate_normalization}
+                            if self.rate_normalization != "2V" else {}),
+                         **({"lateral_reference": self.lateral_reference}
+                            if self.lateral_reference != "span" else {})},
             "mass": {"mass_kg": self.mass_kg, "Ixx_kgm2": self.Ixx_kgm2, "Iyy_kgm2": self.Iyy_kgm2,
                      "Izz_kgm2": self.Izz_kgm2, "Ixz_kgm2": self.Ixz_kgm2, "cg_m": list(self.cg_m)},
         }
         if self.sensors:
-            d["sensors"] = {k: {"position_m": list(s.position_m), **({"delay_s": s.delay_s} if s.delay_s else {})}
+            d["sensors"] = {k: {"position_m": list(s.position_m), **({"delay_s": s.delay_s} if s.delay_s else {}),
+                                **({"bias": list(s.bias)} if s.bias is not None else {})}
                             for k, s in self.sensors.items()}
         if self.controls:
             d["controls"] = dict(self.controls)
@@ -281,6 +358,28 @@ class AircraftConfig:
         from .atomic import atomic_write_text
 
         return atomic_write_text(Path(path), self.to_toml())
+
+
+def _engines(v: Any, where: str, vec3: Any, finite: Any) -> list[dict[str, Any]]:
+    """The ``[[propulsion.engines]]`` list, checked: position (m), incidence (deg), thrust channel."""
+    if isinstance(v, Mapping) or isinstance(v, (str, bytes)) or not hasattr(v, "__iter__"):
+        raise ConfigError(f"{where}: propulsion.engines must be a list of [[propulsion.engines]] tables")
+    out = []
+    for i, e in enumerate(v):
+        key = f"propulsion.engines[{i}]"
+        if not isinstance(e, Mapping):
+            raise ConfigError(f"{where}: {key} must be a table with position_m, incidence_deg, thrust_channel")
+        unknown = set(e) - {"name", "position_m", "incidence_deg", "thrust_channel"}
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) in {key}: {', '.join(sorted(unknown))}")
+        for k in ("position_m", "thrust_channel"):
+            if k not in e:
+                raise ConfigError(f"{where}: missing {key}.{k}")
+        out.append({"name": str(e.get("name", f"engine{i + 1}")),
+                    "position_m": list(vec3(e["position_m"], f"{key}.position_m")),
+                    "incidence_deg": finite(key, "incidence_deg", e.get("incidence_deg", 0.0)),
+                    "thrust_channel": str(e["thrust_channel"])})
+    return out
 
 
 #: the reference aircraft of a source checkout (``configs/`` beside the package)

@@ -76,6 +76,8 @@ CANONICAL: dict[str, tuple[str, str]] = {
     "dstab": ("rad", "differential stabilizer, (left - right)/2: positive gives a positive rolling moment"),
     "throttle": ("1", "throttle setting, 0..1"),
     "thrust": ("N", "thrust along body x"),
+    "thrust_left": ("N", "thrust of the left engine(s) (an engine of [[propulsion.engines]])"),
+    "thrust_right": ("N", "thrust of the right engine(s) (an engine of [[propulsion.engines]])"),
     "rho": ("kg/m^3", "air density"),
     "h": ("m", "altitude"),
     "qbar": ("Pa", "dynamic pressure"),

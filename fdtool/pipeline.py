@@ -41,7 +41,8 @@ from .errors import (EstimationError, FdtoolError, MappingError, OutputError, Ou
 from .estimation import estimate
 from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
 from .flight import FlightData
-from .io import input_sha256, read
+from .io import input_sha256, read, read_records
+from .io.records import record_ranges
 from .atomic import FolderLock, atomic_directory, check_writable
 from .kinematics import reconstruct
 from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
@@ -221,8 +222,10 @@ def process_flight(
 
     Parameters
     ----------
-    path : str or Path
-        Log file (any format :func:`fdtool.read` knows), folder or glob of one flight.
+    path : str or Path, or a list of them
+        Log file (any format :func:`fdtool.read` knows), folder or glob of one flight; or
+        several files analysed together, each its own record (:func:`fdtool.io.read_records`;
+        each record is then one segment unless ``settings.maneuvers.segments`` says otherwise).
     aircraft : AircraftConfig or path
         Aircraft config (geometry, mass, channel map).
     settings : Settings, optional
@@ -259,13 +262,20 @@ def process_flight(
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
+        if isinstance(path, (list, tuple)):
+            paths = [Path(p) for p in path]
+            if len(paths) == 1:
+                path = paths[0]
+            else:
+                return _process_flight(paths[0], aircraft, settings or Settings(), out_dir, dest, overwrite,
+                                       command_line, stop_after, records=paths)
         return _process_flight(Path(path), aircraft, settings or Settings(), out_dir, dest, overwrite,
                                command_line, stop_after)
 
 
 def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings: Settings,
                     out_dir: str | Path | None, dest: str | Path | None, overwrite: bool, command_line: str,
-                    stop_after: str) -> FlightOutcome:
+                    stop_after: str, records: Sequence[Path] = ()) -> FlightOutcome:
     """:func:`process_flight` (its BLAS thread limit set): the stages, one after the other."""
     from .report import write_flight_outputs, write_outcome
     from .report.schedule import FlightJobs
@@ -286,9 +296,15 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         # what the input is (file, folder of topic files, glob) is settled before it is hashed or
         # read: a named pipe or a device would hang both
         with rec.step("input"):
-            prov["input_sha256"] = input_sha256(path)
+            if records:
+                import hashlib
+
+                digests = [input_sha256(p) for p in records]
+                prov["input_sha256"] = hashlib.sha256("".join(digests).encode()).hexdigest()
+            else:
+                prov["input_sha256"] = input_sha256(path)
         with rec.step("read"):
-            raw = read(path)
+            raw = read_records(records) if records else read(path)
         # the id may come from inside the file: it becomes a folder name only once made safe
         rec.flight_id = safe_flight_id(raw.flight_id or rec.flight_id)
         folder = None
@@ -435,11 +451,16 @@ def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Setti
         All segments, and the usable ones.
     """
     ranges = list(settings.maneuvers.segments)
+    if not ranges and record_ranges(flight):
+        # several files analysed together: each record is one segment (nothing fitted across a boundary)
+        ranges = record_ranges(flight)
+        (rec or _Record(flight.flight_id)).note("maneuvers", f"{len(ranges)} records: each is one segment")
     if not ranges and not any(c in flight for c in CONTROLS):
         ranges = [(flight.t_start, flight.t_end)]
         (rec or _Record(flight.flight_id)).note("maneuvers", "no control channel: the whole flight is one range")
     if ranges:
-        segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers))
+        segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers,
+                                        axes=settings.maneuvers.segment_axes))
         return segments, segments
     segments = list(detect_maneuvers(flight, aircraft, settings.maneuvers))
     return segments, [s for s in segments if s.rating != "poor"]
@@ -496,6 +517,8 @@ def _summary(raw: _Logged, flight: FlightData, segments: Sequence[Segment], usab
         "maneuvers": len(segments),
         "maneuvers_used": len(usable),
         "models": [f"{r.model} ({r.method})" for r in results],
+        # which segment each model used, and why (nothing dropped silently)
+        "segment_use": {f"{r.model} ({r.method})": list((r.extra or {}).get("segment_use") or ()) for r in results},
         "start_time_ns": raw.meta.get("start_time_ns"),
     }
     # mean flight condition over the maneuvers used: what campaign plots put on the x axis

@@ -138,6 +138,10 @@ class ManeuverSettings:
         Default 1.0.
     segments : tuple of (float, float)
         Manual segments (s from the flight start); when given they replace detection.
+        Each is used by every model unless ``segment_axes`` assigns it to an axis.
+    segment_axes : tuple of str
+        One per manual segment (or empty): ``""`` (every model), ``longitudinal`` or
+        ``lateral`` (the models of that axis only); ``--segment START:END:lon|lat``.
     corr_rate_max : float
         Largest mean change of the regressor correlations between windows, per s,
         for a window to pass (seed 002's correlation rate: in trim the
@@ -179,6 +183,7 @@ class ManeuverSettings:
     min_duration_s: float = 0.5
     merge_gap_s: float = 1.0
     segments: tuple[tuple[float, float], ...] = ()
+    segment_axes: tuple[str, ...] = ()
     corr_rate_max: float = 1.0
     cond_good: float = 100.0
     cond_usable: float = 1000.0
@@ -244,6 +249,16 @@ class EstimationSettings:
         0.013 -> 0.005; B-747 CY_beta 0.027 -> 0.015) and the best-calibrated lateral
         intervals (rms of (estimate - truth)/σ 1.40 -> 1.12 and 1.27 -> 1.10); 6 and 9 s
         shrink σ little more and calibrate worse on the B-747 (rms 1.44).
+    bias : str
+        Intercepts of the models that have one, when several segments are fitted together:
+        ``per_segment`` (one bias per segment, ``Cm_0_s1``...; default), ``shared`` (one
+        ``Cm_0`` for all segments, as FVSysID's ``attas_regLS``) or ``none`` (no intercept).
+        A model's own ``bias`` key in ``[models.<name>]`` overrides it.  The frequency
+        domain never estimates an intercept (the zero frequency is not used).
+    rate_regressors : str
+        Rates of the regressors p̂, q̂, r̂: ``regressor`` (the regressor copies, smoothed with
+        ``smooth_regressors``; default), ``measured`` (bias-corrected, unsmoothed) or
+        ``uncorrected`` (as logged, before ``sensors.rate_gyro.bias`` comes off).
     """
 
     methods: tuple[str, ...] = ("ee", "fd")
@@ -260,6 +275,8 @@ class EstimationSettings:
     savgol_polyorder: int = 3
     smooth_regressors: bool = True
     free_response_s: float = 3.0
+    bias: str = "per_segment"
+    rate_regressors: str = "regressor"
 
 
 @dataclass(frozen=True)
@@ -524,6 +541,8 @@ LIMITS: dict[str, dict[str, Range | Choice]] = {
         "savgol_window_s": Range(0.0, 600.0, unit="s (0 = from the data)"),
         "savgol_polyorder": Range(0, 10),
         "free_response_s": Range(0.0, 600.0, unit="s"),
+        "bias": Choice(("per_segment", "shared", "none")),
+        "rate_regressors": Choice(("regressor", "measured", "uncorrected")),
     },
     "report": {
         # a 10 x 8 inch figure at 600 dpi is 6000 x 4800 pixels (115 MB of RGBA while drawn)
@@ -592,4 +611,10 @@ def _cross_checks(name: str, s: Any) -> list[tuple[str, str]]:
             if not (math.isfinite(a) and math.isfinite(b) and b > a):
                 out.append(("segments", f"entry [{a!r}, {b!r}] must be [start, end] s with finite start < end"))
                 break
+        if s.segment_axes and len(s.segment_axes) != len(s.segments):
+            out.append(("segment_axes", f"has {len(s.segment_axes)} entries for {len(s.segments)} segments "
+                                        f"(one per segment, \"\" for every model)"))
+        bad = [a for a in s.segment_axes if a not in ("", "longitudinal", "lateral")]
+        if bad:
+            out.append(("segment_axes", f"entry {bad[0]!r} must be \"\", \"longitudinal\" or \"lateral\""))
     return out

@@ -64,6 +64,7 @@ QUANTITY_UNITS: dict[str, str] = {
     "phi": "rad", "theta": "rad", "psi": "rad", "alpha": "rad", "beta": "rad", "gamma": "rad",
     "da": "rad", "dr": "rad", "de": "rad", "de_left": "rad", "de_right": "rad", "dstab": "rad",
     "da_left": "rad", "da_right": "rad", "df": "rad", "throttle": "1", "thrust": "N", "thrust_diff": "N",
+    "thrust_left": "N", "thrust_right": "N",
 }
 
 

@@ -24,30 +24,45 @@ import click
 from ..errors import ConfigError
 
 
-def parse_segment(text: str) -> tuple[float, float]:
-    """``"START:END"`` (seconds from the flight start) → ``(start, end)``.
+#: the axis suffix of ``--segment START:END:AXIS``
+SEGMENT_AXES = {"lon": "longitudinal", "lat": "lateral", "longitudinal": "longitudinal", "lateral": "lateral"}
+
+
+def parse_segment(text: str) -> tuple[float, float] | tuple[float, float, str]:
+    """``"START:END"`` or ``"START:END:lon|lat"`` (seconds from the flight start) → ``(start, end[, axis])``.
+
+    The axis (``longitudinal`` or ``lateral``) assigns the segment to the models of that
+    axis; without it the segment is used by every model.
 
     Raises
     ------
     ConfigError
-        One line naming the value when it is not two finite numbers with END > START.
+        One line naming the value when it is not two finite numbers with END > START (and a
+        known axis).
     """
-    a, sep, b = str(text).strip().partition(":")
+    parts = str(text).strip().split(":")
+    axis = ""
+    if len(parts) == 3:
+        axis = SEGMENT_AXES.get(parts[2].strip().lower(), "")
+        if not axis:
+            raise ConfigError(f"segment {text!r}: the axis after END must be lon or lat")
+        parts = parts[:2]
     try:
-        if not sep:
+        if len(parts) != 2:
             raise ValueError
-        t0, t1 = float(a), float(b)
+        t0, t1 = float(parts[0]), float(parts[1])
     except ValueError:
-        raise ConfigError(f"segment {text!r} is not START:END in seconds from the flight start (e.g. 12.5:30)") from None
+        raise ConfigError(f"segment {text!r} is not START:END[:lon|lat] in seconds from the flight start "
+                          f"(e.g. 12.5:30)") from None
     if not (math.isfinite(t0) and math.isfinite(t1)):
         raise ConfigError(f"segment {text!r}: START and END must be finite numbers of seconds")
     if not t1 > t0:
         raise ConfigError(f"segment {text!r}: END must be after START")
-    return t0, t1
+    return (t0, t1, axis) if axis else (t0, t1)
 
 
-def parse_segments(values: Sequence[str]) -> tuple[tuple[float, float], ...]:
-    """Several ``START:END`` strings → pairs (see :func:`parse_segment`)."""
+def parse_segments(values: Sequence[str]) -> tuple[tuple[Any, ...], ...]:
+    """Several ``START:END[:lon|lat]`` strings → pairs or triples (see :func:`parse_segment`)."""
     return tuple(parse_segment(v) for v in values)
 
 
@@ -61,8 +76,9 @@ def _callback(ctx: click.Context, param: click.Parameter, value: Sequence[str]) 
 def segment_option(f: Callable[..., Any]) -> Callable[..., Any]:
     """Click decorator adding ``--segment START:END`` (repeatable) as ``segment``: tuple of (float, float)."""
     return click.option(
-        "--segment", "segment", multiple=True, metavar="START:END", callback=_callback,
-        help="Maneuver time range, s from the flight start (repeatable); replaces detection.",
+        "--segment", "segment", multiple=True, metavar="START:END[:lon|lat]", callback=_callback,
+        help="Maneuver time range, s from the flight start (repeatable); replaces detection.  Used by every "
+             "model, or only by those of the axis given after END.",
     )(f)
 
 
@@ -158,7 +174,9 @@ def build_settings(settings_file: str | None, method: str | None = None,
     if method:
         ov["estimation.methods"] = ["ee", "fd"] if method == "both" else [method]
     if segments:
-        ov["maneuvers.segments"] = [list(s) for s in segments]
+        ov["maneuvers.segments"] = [[s[0], s[1]] for s in segments]
+        if any(len(s) > 2 for s in segments):
+            ov["maneuvers.segment_axes"] = [s[2] if len(s) > 2 else "" for s in segments]
     ov.update({k.replace("__", "."): v for k, v in overrides.items() if v is not None})
     return Settings.from_toml(settings_file, ov)
 
@@ -175,7 +193,7 @@ def command_line(name: str, args: Sequence[Any]) -> str:
     return shlex.join(["fdtool", name, *map(str, args)])
 
 
-def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: Any, overwrite: bool,
+def run_stage(ctx: click.Context, log: str | Sequence[str], aircraft: str, out: str, settings: Any, overwrite: bool,
               stop_after: str) -> Any:
     """The stage commands' library call: the pipeline up to ``stop_after``, written into ``--out``.
 
@@ -190,9 +208,11 @@ def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: A
     from ..outcome import INPUT_ERRORS
     from ..pipeline import error_of, process_flight
 
-    check_log(log)
-    o = process_flight(log, aircraft, settings, overwrite=overwrite,
-                       command_line=command_line(ctx.info_name or stop_after, [log]), stop_after=stop_after,
+    logs = [log] if isinstance(log, str) else list(log)  # several files: the records of one analysis
+    for one in logs:
+        check_log(one)
+    o = process_flight(logs[0] if len(logs) == 1 else logs, aircraft, settings, overwrite=overwrite,
+                       command_line=command_line(ctx.info_name or stop_after, logs), stop_after=stop_after,
                        dest=out)
     if not o.ok:
         if (ctx.obj or {}).get("debug"):

@@ -74,6 +74,53 @@ def _segment_axes(seg: Segment, data: CoefficientData) -> tuple[str, ...]:
     return excited_axes(data)
 
 
+def assigned_axes(seg: Segment) -> tuple[str, ...]:
+    """The axes a user assigned a manual segment to (``--segment START:END:lon|lat``); () when none."""
+    if seg.detected:
+        return ()
+    return tuple(a for a in (seg.evidence or {}).get("assigned_axes", ()) if a in AXES)
+
+
+def segment_use(spec: ModelSpec, segments: Sequence[Segment],
+                excited: Sequence[tuple[str, ...]]) -> list[dict[str, Any]]:
+    """Whether each segment is used by a model, and why (nothing is dropped silently).
+
+    A detected maneuver is used by the models of its axis; a user segment assigned to axes
+    (``--segment START:END:lon``) by the models of those axes; any other user segment by
+    every model, with a note when it does not excite the model's axis.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    segments : sequence of Segment
+        The segments given to the estimator.
+    excited : sequence of tuple of str
+        The axes each segment's data excite (:func:`excited_axes`).
+
+    Returns
+    -------
+    list of dict
+        Per segment ``t_start``, ``t_end`` (s), ``used`` (bool) and ``reason``.
+    """
+    out = []
+    for seg, exc in zip(segments, excited):
+        assigned = assigned_axes(seg)
+        if seg.detected and seg.axis in AXES:
+            used = seg.axis == spec.axis
+            reason = (f"detected {seg.axis} maneuver" + ("" if used else f": the model is {spec.axis}"))
+        elif assigned:
+            used = spec.axis in assigned
+            reason = (f"assigned to {' and '.join(assigned)} by the user"
+                      + ("" if used else f": the model is {spec.axis}"))
+        else:
+            used = True
+            reason = "user segment: used by every model" + (
+                "" if spec.axis in exc else f" (it does not excite the {spec.axis} axis: no control or rate motion)")
+        out.append({"t_start": seg.t_start, "t_end": seg.t_end, "used": bool(used), "reason": reason})
+    return out
+
+
 def as_segments(segments: Sequence[Any]) -> list[Segment]:
     """The segments handed to the estimator as :class:`~fdtool.vocabulary.Segment` s (the one conversion,
     :func:`fdtool.vocabulary.as_segment`, at this edge).
@@ -154,6 +201,7 @@ def fit_equation_error(
     settings = settings or EstimationSettings()
     if not datas:
         raise EstimationError(f"model {spec.name!r}: no segments to fit")
+    mode = spec.bias_mode(settings.bias)
     notes: list[str] = []
     regs, n_ = available_regressors(spec, datas)
     notes += n_
@@ -165,7 +213,7 @@ def fit_equation_error(
         cols = [regressor_signal(spec, r, d) for d in datas]
         spread = max(np.ptp(c) for c in cols)
         scale = max(np.max(np.abs(c)) for c in cols)
-        if spread <= 1e-9 * max(scale, 1e-12) or (spec.intercept and spread == 0):
+        if spread <= 1e-9 * max(scale, 1e-12) or (mode != "none" and spread == 0):
             notes.append(f"{spec.parameter(r)} is not excited ({r} constant on the segments) and was left out")
         else:
             keep.append(r)
@@ -173,9 +221,11 @@ def fit_equation_error(
     steps: tuple[dict[str, Any], ...] = ()
     Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regs]) if regs else np.zeros((len(d), 0))
           for d in datas]
-    nb = len(datas) if spec.intercept else 0
+    nb = {"per_segment": len(datas), "shared": 1, "none": 0}[mode]
     if settings.stepwise and regs:
-        X, z, _ = stack_segments(Xs, zs, intercept=spec.intercept)
+        X, z, _ = stack_segments(Xs, zs, intercept=mode == "per_segment")
+        if mode == "shared":
+            X = np.column_stack([X, np.ones(len(z))])
         sw = stepwise(X[:, :len(regs)], z, list(regs), forced=X[:, len(regs):] if nb else None)
         steps = sw.steps
         if not sw.selected and not nb:
@@ -184,7 +234,11 @@ def fit_equation_error(
         Xs = [x[:, idx] for x in Xs]
         regs = sw.selected
     # the structured fit: a long flight's hundreds of per-maneuver biases never form a matrix
-    fit = ols_segments(Xs, zs, intercept=spec.intercept)
+    if mode == "shared":
+        # one intercept column for every segment; the coloured-residual correction stays per segment
+        fit = ols_segments([np.column_stack([x, np.ones(len(x))]) for x in Xs], zs, intercept=False)
+    else:
+        fit = ols_segments(Xs, zs, intercept=mode == "per_segment")
     z = np.concatenate([np.asarray(zk, dtype=float).ravel() for zk in zs])
     slices = segment_slices([len(zk) for zk in zs])
     names = [spec.parameter(r) for r in regs]
@@ -225,11 +279,12 @@ def fit_equation_error(
         "n": fit.n, "dof": fit.dof, "dof_effective": dof_eff, "se_ratio": float(np.nanmean(ratio)), "max_abs_corr": max_corr,
         "n_segments": len(datas),
     }
+    extra: dict[str, Any] = {"spec": spec.to_dict(), "bias": mode}
     time = np.concatenate([d.time for d in datas])
     return EstimationResult(
         model=spec.name, method="ee", table=table, fit=stats, time=time, measured=z, modelled=fit.fitted,
         regressors=tuple(regs), correlation=corr, segments=tuple(d.segment for d in datas),
-        warnings=tuple(notes), steps=steps, extra={"spec": spec.to_dict()}, output_unit=spec.output_unit,
+        warnings=tuple(notes), steps=steps, extra=extra, output_unit=spec.output_unit,
         stderr_colored=pol.stderr_colored, segment_slices=tuple((s.start, s.stop) for s in slices),
     )
 
@@ -293,7 +348,8 @@ def fit_frequency(
         ys = [output_signal(spec, d) for d in datas]
     res = fit_frequency_domain(Xs, ys, datas[0].dt, freqs, list(names), model=spec.name, units=list(units),
                                confidence=settings.confidence, y_dot_of=ydots if use_dot else None,
-                               cov_type=settings.cov_type, segment_times=[d.segment for d in datas])
+                               cov_type=settings.cov_type, segment_times=[d.segment for d in datas],
+                               bias=spec.bias_mode(settings.bias))
     return dataclasses.replace(res, segments=tuple(d.segment for d in datas), regressors=tuple(regressors))
 
 
@@ -407,7 +463,12 @@ def estimate(
                               "find some")
     windows = estimation_ranges(flight, segments, settings)
     datas = segment_coefficients(flight, aircraft, windows, **preprocessing_options(settings))
-    seg_axes = [_segment_axes(s, d) for s, d in zip(segments, datas)]
+    excited = [excited_axes(d) for d in datas]
+    seg_axes = []
+    for s, d, exc in zip(segments, datas, excited):
+        # the axes whose default models a segment calls for: a detected maneuver's, the user's
+        # assignment, or what a user segment's data excite
+        seg_axes.append(assigned_axes(s) or _segment_axes(s, d))
     axes = [ax for ax in ("longitudinal", "lateral") if any(ax in a for a in seg_axes)]
     where = aircraft.path or f"aircraft config {aircraft.name!r}"
     specs = resolve_models(settings.models, aircraft.extra, axes, where)
@@ -417,11 +478,18 @@ def estimate(
                               "name models in estimation.models")
     results: list[EstimationResult] = []
     for spec in specs:
-        used = [d for d, a in zip(datas, seg_axes) if spec.axis in a]
+        use = segment_use(spec, segments, excited)
+        used = [d for d, u in zip(datas, use) if u["used"]]
         if not used:
             if not explicit:
+                msg = (f"model {spec.name!r} not fitted: none of the {len(segments)} segment(s) is for the "
+                       f"{spec.axis} axis")
+                warnings.warn(msg, DataQualityWarning, stacklevel=2)
                 continue
             used = list(datas)  # a model the user asked for is fitted on every segment
+            for u in use:
+                u["used"] = True
+                u["reason"] += "; the model was asked for and no segment is for its axis: fitted on every segment"
         try:
             for d in used:
                 output_signal(spec, d)
@@ -430,12 +498,16 @@ def estimate(
                 raise EstimationError(f"model {spec.name!r}: {e}") from None
             warnings.warn(f"model {spec.name!r} skipped: {e}", DataQualityWarning, stacklevel=2)
             continue
+        info = {"segment_use": use, "conventions": {**aircraft.conventions(),
+                                                    "bias": spec.bias_mode(settings.bias)}}
         n_before = len(results)
         ee = fit_equation_error(spec, used, settings)
+        ee = dataclasses.replace(ee, extra={**ee.extra, **info})
         fd = None
         if "fd" in settings.methods:
             try:
                 fd = fit_frequency(spec, used, ee.regressors, settings)
+                fd = dataclasses.replace(fd, extra={**(fd.extra or {}), **info})
             except EstimationError as e:
                 if settings.methods == ("fd",):
                     raise

@@ -85,8 +85,9 @@ class CoefficientData:
 # -- pure kernels ------------------------------------------------------------------
 
 def nondimensional_rates(p: np.ndarray, q: np.ndarray, r: np.ndarray, V: np.ndarray,
-                         span_m: float, chord_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """p̂ = p b/2V, q̂ = q c̄/2V, r̂ = r b/2V.
+                         span_m: float, chord_m: float,
+                         divisor: float = 2.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """p̂ = p b/(kV), q̂ = q c̄/(kV), r̂ = r b/(kV), k = ``divisor`` (2: the c̄/2V convention).
 
     Parameters
     ----------
@@ -95,16 +96,49 @@ def nondimensional_rates(p: np.ndarray, q: np.ndarray, r: np.ndarray, V: np.ndar
     V : array_like
         True airspeed, m/s.
     span_m, chord_m : float
-        Span b and mean aerodynamic chord c̄, m.
+        Lateral reference length b (the span, or half of it under
+        ``lateral_reference = "half_span"``) and mean aerodynamic chord c̄, m.
+    divisor : float
+        k: 2 for p b/2V (default), 1 for p b/V (``rate_normalization = "V"``).
 
     Returns
     -------
     tuple of numpy.ndarray
         p̂, q̂, r̂ (dimensionless, radians).
     """
-    V = np.asarray(V, dtype=float)
-    return (np.asarray(p) * span_m / (2 * V), np.asarray(q) * chord_m / (2 * V),
-            np.asarray(r) * span_m / (2 * V))
+    kV = divisor * np.asarray(V, dtype=float)
+    return (np.asarray(p) * span_m / kV, np.asarray(q) * chord_m / kV, np.asarray(r) * span_m / kV)
+
+
+def transfer_moments(moments: Mapping[str, np.ndarray], forces: Mapping[str, np.ndarray], arm_m: np.ndarray,
+                     lateral_m: float, chord_m: float) -> dict[str, np.ndarray]:
+    """Moment coefficients about a point ``arm_m`` from the CG, from those about the CG.
+
+    The moment about P = CG + r is M_P = M_CG − r × F (F the aerodynamic force), so::
+
+        Cl = Cl_CG − (y CZ − z CY)/l,  Cm = Cm_CG − (z CX − x CZ)/c̄,  Cn = Cn_CG − (x CY − y CX)/l
+
+    Parameters
+    ----------
+    moments : mapping
+        ``Cl, Cm, Cn`` about the CG (1).
+    forces : mapping
+        ``CX, CY, CZ`` (1), thrust removed.
+    arm_m : array_like, shape (3,)
+        r = (x, y, z) of the reference point from the CG, body axes, m.
+    lateral_m, chord_m : float
+        Reference lengths of Cl, Cn (l) and Cm (c̄), m.
+
+    Returns
+    -------
+    dict
+        ``Cl, Cm, Cn`` about the reference point (1).
+    """
+    x, y, z = (float(v) for v in np.asarray(arm_m, dtype=float))
+    CX, CY, CZ = (np.asarray(forces[k], dtype=float) for k in ("CX", "CY", "CZ"))
+    return {"Cl": np.asarray(moments["Cl"]) - (y * CZ - z * CY) / lateral_m,
+            "Cm": np.asarray(moments["Cm"]) - (z * CX - x * CZ) / chord_m,
+            "Cn": np.asarray(moments["Cn"]) - (x * CY - y * CX) / lateral_m}
 
 
 def force_coefficients(ax: np.ndarray, ay: np.ndarray, az: np.ndarray, qbar: np.ndarray,
@@ -224,16 +258,16 @@ def preprocessing_options(settings: Any) -> dict[str, Any]:
     ----------
     settings : EstimationSettings
         ``smoothing``, ``differentiation``, ``savgol_window_s``, ``savgol_polyorder``,
-        ``smooth_regressors``.
+        ``smooth_regressors``, ``rate_regressors``.
 
     Returns
     -------
     dict
-        ``smoothing, differentiation, smooth_regressors, savgol_window_s, savgol_polyorder``.
+        ``smoothing, differentiation, smooth_regressors, savgol_window_s, savgol_polyorder, rate_source``.
     """
     return {"smoothing": settings.smoothing, "differentiation": settings.differentiation,
             "smooth_regressors": settings.smooth_regressors, "savgol_window_s": settings.savgol_window_s,
-            "savgol_polyorder": settings.savgol_polyorder}
+            "savgol_polyorder": settings.savgol_polyorder, "rate_source": settings.rate_regressors}
 
 
 def check_preprocessing(settings: Any) -> None:
@@ -286,9 +320,87 @@ def _smoothed_states(states: dict[str, np.ndarray], dt: float, smoothing: str, d
 
 # -- from a flight -------------------------------------------------------------------
 
+def air_data_to_cg(V: np.ndarray, alpha: np.ndarray, beta: np.ndarray, p: np.ndarray, q: np.ndarray,
+                   r: np.ndarray, position_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Airspeed and flow angles at the CG from those measured at one point (a nose boom), exactly.
+
+    The air velocity at the sensor is that at the CG plus ω × r, so with r = (x, y, z)::
+
+        u = V cosβ cosα + y r − z q,  v = V sinβ + z p − x r,  w = V cosβ sinα + x q − y p
+        V_CG = |(u, v, w)|,  α_CG = atan(w/u),  β_CG = asin(v/V_CG)
+
+    Parameters
+    ----------
+    V, alpha, beta : array_like
+        Airspeed (m/s), angle of attack and sideslip (rad) at the sensor.
+    p, q, r : array_like
+        Body rates, rad/s.
+    position_m : array_like, shape (3,)
+        Sensor position relative to the CG, body axes, m.
+
+    Returns
+    -------
+    (V, alpha, beta) at the CG : numpy.ndarray
+        m/s, rad, rad.
+    """
+    x, y, z = (float(v) for v in np.asarray(position_m, dtype=float))
+    V, alpha, beta = (np.asarray(a, dtype=float) for a in (V, alpha, beta))
+    u = V * np.cos(beta) * np.cos(alpha) + y * r - z * q
+    v = V * np.sin(beta) + z * p - x * r
+    w = V * np.cos(beta) * np.sin(alpha) + x * q - y * p
+    Vc = np.sqrt(u * u + v * v + w * w)
+    return Vc, np.arctan2(w, u), np.arcsin(v / Vc)
+
+
+def engine_thrust(thrusts: Sequence[np.ndarray], positions_m: Sequence[Sequence[float]],
+                  incidences_rad: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Total thrust force and its moment about the CG from several engines.
+
+    Engine ``i`` pushes with T_i along its thrust line, pitched nose-up by ε_i in the body
+    x–z plane: F_i = T_i (cos ε_i, 0, −sin ε_i); its moment is r_i × F_i, so unequal
+    thrusts of engines at ±y give a yawing moment (differential thrust).
+
+    Parameters
+    ----------
+    thrusts : sequence of array_like, each (N,)
+        Thrust of each engine, N.
+    positions_m : sequence of (float, float, float)
+        Each engine's thrust point relative to the CG, body axes, m.
+    incidences_rad : sequence of float
+        Each thrust line's nose-up incidence, rad.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray), each shape (N, 3)
+        Force (N) and moment about the CG (N·m), body axes.
+    """
+    F = None
+    M = None
+    for T, pos, eps in zip(thrusts, positions_m, incidences_rad):
+        T = np.asarray(T, dtype=float)
+        Fi = np.column_stack([T * np.cos(eps), np.zeros(T.size), -T * np.sin(eps)])
+        Mi = np.cross(np.broadcast_to(np.asarray(pos, dtype=float), Fi.shape), Fi)
+        F = Fi if F is None else F + Fi
+        M = Mi if M is None else M + Mi
+    if F is None:
+        raise EstimationError("engine_thrust: no engines")
+    return F, M
+
+
 def _thrust(fl: FlightData, aircraft: AircraftConfig, n: int) -> tuple[np.ndarray | None, np.ndarray | None, str]:
     """Thrust force (body axes, N) and moment (N·m) when the config models thrust."""
     prop = dict(aircraft.propulsion or {})
+    engines = prop.get("engines")
+    if engines:
+        missing = [e["thrust_channel"] for e in engines if e["thrust_channel"] not in fl]
+        if missing:
+            raise EstimationError(f"aircraft config {aircraft.name!r}: propulsion.engines thrust_channel(s) "
+                                  f"{', '.join(repr(m) for m in missing)} not channels of the flight")
+        cg = np.asarray(aircraft.cg_m, dtype=float)
+        F, M = engine_thrust([fl.values(e["thrust_channel"]) for e in engines],
+                             [np.asarray(e["position_m"], dtype=float) - cg for e in engines],
+                             [np.radians(float(e.get("incidence_deg", 0.0))) for e in engines])
+        return F, M, "engines: " + ", ".join(f"{e['name']} ({e['thrust_channel']})" for e in engines)
     ch = str(prop.get("thrust_channel", "thrust"))
     if ch not in fl:
         if prop.get("thrust_channel"):
@@ -312,6 +424,10 @@ def _thrust(fl: FlightData, aircraft: AircraftConfig, n: int) -> tuple[np.ndarra
     return F, Mom, ch
 
 
+#: where the rates of p̂, q̂, r̂ come from (``estimation.rate_regressors``)
+RATE_SOURCES = ("regressor", "measured", "uncorrected")
+
+
 def compute_coefficients(
     flight: FlightData,
     aircraft: AircraftConfig,
@@ -322,6 +438,7 @@ def compute_coefficients(
     differentiation: str = "fourier",
     savgol_window_s: float = 0.0,
     savgol_polyorder: int = 3,
+    rate_source: str = "regressor",
 ) -> CoefficientData:
     """Aerodynamic coefficients and regressor signals over one time range.
 
@@ -359,6 +476,19 @@ def compute_coefficients(
         for the angular accelerations that are not logged and for α̇, β̇, V̇, u̇.
     savgol_window_s, savgol_polyorder : float, int
         Savitzky–Golay window (s; 0 = from the data) and order, for ``savgol``.
+    rate_source : {"regressor", "measured", "uncorrected"}
+        The rates of p̂, q̂, r̂ (:data:`RATE_SOURCES`): the regressor copies (smoothed with
+        ``smooth_regressors``; default), the measured rates (corrected for the configured
+        ``sensors.rate_gyro.bias``, unsmoothed) or the rates as logged (before that
+        correction; FVSysID's ``attas_regLS`` does this).  The airspeed of the
+        normalisation is the regressor V in every case.
+
+    The aircraft config's conventions apply: ``sensors.accelerometer.bias`` and
+    ``sensors.rate_gyro.bias`` are subtracted first; p̂, q̂, r̂ use ``rate_normalization`` and
+    ``lateral_reference`` (:func:`nondimensional_rates`); Cl, Cn use the lateral reference
+    length; the moments are taken about ``geometry.moment_reference_m``
+    (:func:`transfer_moments`); ``propulsion.engines`` thrust (:func:`engine_thrust`) is
+    removed from forces and moments.
 
     Returns
     -------
@@ -395,7 +525,25 @@ def compute_coefficients(
     for k in ("pdot", "qdot", "rdot"):
         if k in fl and not np.all(np.isfinite(fl.values(k))):
             raise EstimationError(f"channel {k!r} has NaN or inf values in segment {t[0]:.2f}-{t[-1]:.2f} s")
-    if vane_arm and all(k in sig for k in ("p", "q", "r", "V")):
+    if rate_source not in RATE_SOURCES:
+        raise ConfigError(f"estimation.rate_regressors = {rate_source!r}: use one of {', '.join(RATE_SOURCES)}")
+    uncorrected = {k: sig[k] for k in ("p", "q", "r") if k in sig}
+    # known instrument biases (sensors.<name>.bias) come off before anything uses the signals
+    for sensor, keys in (("rate_gyro", ("p", "q", "r")), ("accelerometer", ("ax", "ay", "az"))):
+        bias = getattr(aircraft.sensors.get(sensor), "bias", None)
+        if bias is not None:
+            for k, b0 in zip(keys, bias):
+                if k in sig and b0:
+                    sig[k] = sig[k] - float(b0)
+                    src[k] = f"bias {float(b0):.6g} removed (sensors.{sensor}.bias)"
+    boom = aircraft.sensors.get("air_data")
+    if vane_arm and boom is not None and all(k in sig for k in ("p", "q", "r", "V", "alpha", "beta")):
+        r_b = aircraft.sensor_position("air_data")
+        if np.any(r_b != 0):
+            sig["V"], sig["alpha"], sig["beta"] = air_data_to_cg(sig["V"], sig["alpha"], sig["beta"], sig["p"],
+                                                                 sig["q"], sig["r"], r_b)
+            src["alpha beta V"] = f"moved to CG from the air_data boom at {r_b.tolist()} m (exact)"
+    elif vane_arm and all(k in sig for k in ("p", "q", "r", "V")):
         # first order of the exact relation (seed 001 eq. 15): α_vane = α + (p y − q x)/V,
         # β_vane = β + (r x − p z)/V; the second-order error is (ω r / V)², negligible
         for vane, ang in (("alpha_vane", "alpha"), ("beta_vane", "beta")):
@@ -422,23 +570,25 @@ def compute_coefficients(
         for k in reg:
             src[k + " (regressor)"] = f"smoothed ({smoothing})"
     how = f"differentiated ({differentiation}, {smoothing} smoothing)"
-    S, b, c = aircraft.wing_area_m2, aircraft.span_m, aircraft.chord_m
+    S, b, c = aircraft.wing_area_m2, aircraft.lateral_length_m, aircraft.chord_m
+    kdiv = aircraft.rate_divisor
     have_rates = all(k in sig for k in ("p", "q", "r"))
+    # each angular acceleration a rate gives (a longitudinal record may log q alone)
+    for k in ("p", "q", "r"):
+        if k + "dot" in fl:
+            sig[k + "dot"] = fl.values(k + "dot")
+            src[k + "dot"] = "logged"
+        elif k in dots:
+            sig[k + "dot"] = dots[k]
+            src[k + "dot"] = how
     if have_rates:
         omega = np.column_stack([sig["p"], sig["q"], sig["r"]])
-        acc = []
-        for k in ("p", "q", "r"):
-            if k + "dot" in fl:
-                acc.append(fl.values(k + "dot"))
-                src[k + "dot"] = "logged"
-            else:
-                acc.append(dots[k])
-                src[k + "dot"] = how
-        omega_dot = np.column_stack(acc)
-        for i, k in enumerate(("pdot", "qdot", "rdot")):
-            sig[k] = omega_dot[:, i]
+        omega_dot = np.column_stack([sig["pdot"], sig["qdot"], sig["rdot"]])
         if "V" in sig:
-            sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(reg["p"], reg["q"], reg["r"], reg["V"], b, c)
+            rates = {"regressor": reg, "measured": sig, "uncorrected": uncorrected}[rate_source]
+            sig["phat"], sig["qhat"], sig["rhat"] = nondimensional_rates(rates["p"], rates["q"], rates["r"],
+                                                                         reg["V"], b, c, kdiv)
+            src["phat qhat rhat"] = (f"{rate_source} rates, {aircraft.conventions()['rate_normalization']}")
     for k in ("alpha", "beta", "V", "u"):
         if k in sig:
             sig[k + "dot"] = dots[k]
@@ -447,7 +597,7 @@ def compute_coefficients(
     # states are regressors
     sig.update(reg)
     if "alphadot" in sig and "V" in sig:
-        sig["alphadothat"] = sig["alphadot"] * c / (2 * sig["V"])  # α̇ c̄ / 2V, the Cm_alphadot regressor
+        sig["alphadothat"] = sig["alphadot"] * c / (kdiv * sig["V"])  # α̇ c̄ / 2V, the Cm_alphadot regressor
     if "qbar" in sig:
         qbar = sig["qbar"]
         if np.any(qbar <= 0):
@@ -464,7 +614,15 @@ def compute_coefficients(
             sig.update(force_coefficients(a[:, 0], a[:, 1], a[:, 2], qbar, aircraft.mass_kg, S,
                                           sig.get("alpha"), F_T))
         if have_rates:
-            sig.update(moment_coefficients(omega, omega_dot, aircraft.inertia, qbar, S, b, c, M_T))
+            mom = moment_coefficients(omega, omega_dot, aircraft.inertia, qbar, S, b, c, M_T)
+            arm = aircraft.moment_arm_m
+            if np.any(arm != 0):
+                if not all(k in sig for k in ("CX", "CY", "CZ")):
+                    raise EstimationError(f"aircraft config {aircraft.name!r}: geometry.moment_reference_m needs the "
+                                          f"force coefficients to transfer the moments (no ax, ay, az)")
+                mom = transfer_moments(mom, sig, arm, b, c)
+                src["moments"] = f"about {arm.tolist()} m from the CG (geometry.moment_reference_m)"
+            sig.update(mom)
             if any(src[k + "dot"] != "logged" for k in ("p", "q", "r")):
                 # For the frequency domain: Cx = d/dt(z) + rest with z = (J ω)/(q̄̄ S l), q̄̄ the
                 # segment mean, so the transform of the angular-acceleration part is jω Z
@@ -500,6 +658,7 @@ def segment_coefficients(
     differentiation: str = "fourier",
     savgol_window_s: float = 0.0,
     savgol_polyorder: int = 3,
+    rate_source: str = "regressor",
 ) -> list[CoefficientData]:
     """:func:`compute_coefficients` for each segment, each smoothed and differentiated on its own.
 
@@ -507,11 +666,11 @@ def segment_coefficients(
     ----------
     segments : sequence
         :class:`fdtool.maneuvers.Segment` objects or ``(t_start, t_end)`` pairs, s.
-    smoothing, lever_arms, smooth_regressors, differentiation, savgol_window_s, savgol_polyorder
+    smoothing, lever_arms, smooth_regressors, differentiation, savgol_window_s, savgol_polyorder, rate_source
         As in :func:`compute_coefficients` (:func:`preprocessing_options` gives them from settings).
     """
     return [compute_coefficients(flight, aircraft, segment_range(s), smoothing, lever_arms, smooth_regressors,
-                                 differentiation, savgol_window_s, savgol_polyorder)
+                                 differentiation, savgol_window_s, savgol_polyorder, rate_source)
             for s in segments]
 
 

@@ -391,8 +391,19 @@ def independent_equations(freqs_hz: np.ndarray, durations_s: Sequence[float]) ->
 
 def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_segs: list[np.ndarray] | None,
                         dt: float, freqs_hz: np.ndarray, boundary: str, method: str,
-                        end_correction: bool | str, zoh: np.ndarray | None = None) -> list[_SegmentFT]:
+                        end_correction: bool | str, zoh: np.ndarray | None = None,
+                        bias: str = "per_segment") -> list[_SegmentFT]:
     omega = 2 * np.pi * freqs_hz
+    # the level every segment's signals are taken about: its own means (a bias per segment, removed
+    # exactly), the means over all segments (one shared bias) or zero (no bias)
+    mz = None
+    if z_segs is not None:
+        mz = [(z[-1] - z[0]) / ((z.size - 1) * dt) if z.size > 1 else 0.0 for z in z_segs]  # mean of ż
+    if bias == "shared":
+        Nk = np.array([Xs.shape[0] for Xs in X_segs], dtype=float)
+        cX = sum(n * Xs.mean(axis=0) for n, Xs in zip(Nk, X_segs)) / Nk.sum()
+        my = [ys.mean() + (mz[i] if mz is not None else 0.0) for i, ys in enumerate(y_segs)]
+        cY = float(np.dot(Nk, my) / Nk.sum())
     out = []
     for i, (Xs, ys) in enumerate(zip(X_segs, y_segs)):
         n = Xs.shape[0]
@@ -408,13 +419,13 @@ def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_se
             FX[:, zoh] = fourier_transform(Xh - Xh.mean(axis=0), dt, freqs_hz, method, "zoh")
         FY = fourier_transform(ys - ys.mean(), dt, freqs_hz, method, end_correction)
         G = np.zeros((freqs_hz.size, 0), dtype=complex)
+        F1 = fourier_transform(np.ones(n), dt, freqs_hz, method, end_correction)
         if z_segs is not None:
             z = z_segs[i]
             zc = z - z.mean()
             FY = FY + 1j * omega * fourier_transform(zc, dt, freqs_hz, method, end_correction)
             T = (n - 1) * dt
             e_end = np.exp(-1j * omega * T)
-            F1 = fourier_transform(np.ones(n), dt, freqs_hz, method, end_correction)
             # FT(ż − mean ż) = jω FT(z − z̄) + a e^{−jωT} − b − (a − b) FT(1)/T with a, b the
             # mean-removed end values; move the boundary part to the right-hand side.
             g_end = e_end - F1 / T
@@ -424,6 +435,15 @@ def _transform_segments(X_segs: list[np.ndarray], y_segs: list[np.ndarray], z_se
             elif boundary == "estimate":
                 # Y = Xθ − a g_end + b g_start: the coefficients are the nuisance parameters.
                 G = np.column_stack([g_end, g_start])
+        if bias != "per_segment":
+            # FT(s − c) = FT(s − s̄) + (s̄ − c) FT(1): the segment's level relative to the common one
+            xoff = Xs.mean(axis=0) - (cX if bias == "shared" else 0.0)
+            F1x = np.repeat(F1[:, None], Xs.shape[1], axis=1)
+            if zoh is not None and np.any(zoh):
+                F1x[:, zoh] = fourier_transform(np.ones(n), dt, freqs_hz, method, "zoh")[:, None]
+            FX = FX + F1x * xoff[None, :]
+            yoff = ys.mean() + (mz[i] if mz is not None else 0.0) - (cY if bias == "shared" else 0.0)
+            FY = FY + yoff * F1
         out.append(_SegmentFT(X=FX, Y=FY, G=G, n=n, dt=dt))
     return out
 
@@ -526,7 +546,8 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
                          y_dot_of: np.ndarray | Sequence[np.ndarray] | None = None, boundary: str = "estimate",
                          cov_type: str = "colored", segment_times: Sequence[tuple[float, float]] = (),
                          method: str = "chirpz", end_correction: bool | str = True,
-                         zoh: Sequence[bool] | None = None, emit_warnings: bool = True) -> EstimationResult:
+                         zoh: Sequence[bool] | None = None, emit_warnings: bool = True,
+                         bias: str = "per_segment") -> EstimationResult:
     """Frequency-domain equation-error fit of ``y (+ ż) = X θ`` (bias removed).
 
     Parameters
@@ -556,6 +577,12 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
     boundary : {"estimate", "measured", "ignore"}
         Treatment of the boundary terms ``z(T) e^{−jωT} − z(0)`` of ``ż`` (see the
         module notes); irrelevant without ``y_dot_of``.
+    bias : {"per_segment", "shared", "none"}
+        The model's intercept: one per segment (every signal is taken about its segment
+        mean, which removes it exactly; default), one shared by all segments (signals taken
+        about their means over all segments) or none (signals taken as they are, the
+        transform of each segment's level included).  The mean of ``ż`` over a segment is
+        (z(T) − z(0))/T.  The intercept itself is not estimated.
     cov_type : {"colored", "conventional"}
         Covariance that ``stderr`` and the intervals use (both are reported).
     segment_times : sequence of (float, float)
@@ -599,10 +626,13 @@ def fit_frequency_domain(X: np.ndarray | Sequence[np.ndarray], y: np.ndarray | S
     if units is not None and len(units) != p:
         raise EstimationError(f"frequency-domain fit: {len(units)} units for {p} parameters")
     zoh_mask = _zoh_mask(zoh, p)
-    segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction, zoh_mask)
+    if bias not in ("per_segment", "shared", "none"):
+        raise EstimationError(f"frequency-domain fit: bias = {bias!r}: use 'per_segment', 'shared' or 'none'")
+    segs = _transform_segments(X_segs, y_segs, z_segs, dt, f, boundary, method, end_correction, zoh_mask, bias)
     sol = _solve(segs, f, p, names)
     return _build_result(sol, names, units, model, confidence, cov_type, f, len(segs), segment_times,
-                         emit_warnings, extra={"boundary": boundary if z_segs is not None else "none"})
+                         emit_warnings, extra={"boundary": boundary if z_segs is not None else "none",
+                                               "bias": bias})
 
 
 def _split_unit(unit: str) -> tuple[str, int]:

@@ -19,6 +19,7 @@ Models are configured in the aircraft config::
     output = "Cl"
     regressors = ["beta", "p", "r", "da", "dr", "de_left", "de_right"]
     intercept = true                  # default
+    bias = "shared"                   # per_segment | shared | none (default: estimation.bias)
     axis = "lateral"                  # default from the output
 
 or inline in ``EstimationSettings.models`` as ``"Cl_split = Cl ~ beta + p + r +
@@ -37,6 +38,8 @@ from ..errors import ConfigError
 from ..vocabulary import AXES, AXIS_COEFFICIENTS, AXIS_REGRESSORS
 from ..vocabulary import DEFAULT_MODELS as DEFAULT_FITTED
 
+#: how a model's intercept is shared among the segments fitted together
+BIAS_MODES = ("per_segment", "shared", "none")
 COEFFICIENT_OUTPUTS = ("CX", "CY", "CZ", "CL", "CD", "Cl", "Cm", "Cn")
 COEFFICIENT_REGRESSORS = ("alpha", "beta", "p", "q", "r", "de", "da", "dr", "de_left", "de_right",
                           "da_left", "da_right", "df", "dstab", "u", "alphadot")
@@ -75,6 +78,9 @@ class ModelSpec:
         ``coefficient`` or ``state_space``.
     axis : str
         ``longitudinal`` or ``lateral``: which maneuvers the model is fitted on.
+    bias : str
+        How the intercept is shared among segments: ``per_segment``, ``shared`` or ``none``;
+        ``""`` (default) follows ``estimation.bias``.  Ignored without ``intercept``.
     """
 
     name: str
@@ -83,6 +89,7 @@ class ModelSpec:
     intercept: bool = True
     form: str = "coefficient"
     axis: str = "longitudinal"
+    bias: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "regressors", tuple(self.regressors))
@@ -99,6 +106,14 @@ class ModelSpec:
             raise ConfigError(f"{where}: a regressor is listed twice in {list(self.regressors)}")
         if not self.regressors and not self.intercept:
             raise ConfigError(f"{where}: no regressors and no intercept")
+        if self.bias not in BIAS_MODES + ("",):
+            raise ConfigError(f"{where}: bias must be one of {', '.join(BIAS_MODES)}, got {self.bias!r}")
+
+    def bias_mode(self, default: str = "per_segment") -> str:
+        """The intercept in force: ``none`` without one, else the model's ``bias`` or ``default``."""
+        if not self.intercept:
+            return "none"
+        return self.bias or default
 
     @property
     def prefix(self) -> str:
@@ -128,12 +143,12 @@ class ModelSpec:
 
     def with_regressors(self, regressors: Iterable[str]) -> "ModelSpec":
         """A copy with other regressors."""
-        return ModelSpec(self.name, self.output, tuple(regressors), self.intercept, self.form, self.axis)
+        return ModelSpec(self.name, self.output, tuple(regressors), self.intercept, self.form, self.axis, self.bias)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain form (goes to the JSON output)."""
         return {"name": self.name, "output": self.output, "regressors": list(self.regressors),
-                "intercept": self.intercept, "form": self.form, "axis": self.axis}
+                "intercept": self.intercept, "form": self.form, "axis": self.axis, "bias": self.bias}
 
 
 def _divide(num: str, den: str) -> str:
@@ -154,7 +169,7 @@ def _axis_of(output: str) -> str:
 
 
 def _make(name: str, output: str, regressors: Sequence[str], intercept: bool = True,
-          axis: str | None = None, where: str = "") -> ModelSpec:
+          axis: str | None = None, where: str = "", bias: str = "") -> ModelSpec:
     if output in COEFFICIENT_OUTPUTS:
         form = "coefficient"
     elif output in STATE_OUTPUTS:
@@ -162,7 +177,7 @@ def _make(name: str, output: str, regressors: Sequence[str], intercept: bool = T
     else:
         raise ConfigError(f"{where or 'model ' + repr(name)}: unknown output {output!r} "
                           f"(known: {', '.join(COEFFICIENT_OUTPUTS + tuple(STATE_OUTPUTS))})")
-    return ModelSpec(name, output, tuple(regressors), bool(intercept), form, axis or _axis_of(output))
+    return ModelSpec(name, output, tuple(regressors), bool(intercept), form, axis or _axis_of(output), bias)
 
 
 #: the built-in models by name (the coefficients of each axis on its default regressors, and the
@@ -223,7 +238,7 @@ def configured_models(extra: Mapping[str, Any] | None, where: str = "aircraft co
         w = f"{where}: [models.{name}]"
         if not isinstance(d, Mapping):
             raise ConfigError(f"{w} must be a table with output and regressors")
-        unknown = set(d) - {"output", "regressors", "intercept", "axis"}
+        unknown = set(d) - {"output", "regressors", "intercept", "axis", "bias"}
         if unknown:
             raise ConfigError(f"{w}: unknown key(s) {', '.join(sorted(unknown))}")
         regs = d.get("regressors", ())
@@ -232,7 +247,11 @@ def configured_models(extra: Mapping[str, Any] | None, where: str = "aircraft co
         intercept = d.get("intercept", True)
         if not isinstance(intercept, bool):
             raise ConfigError(f"{w}: intercept must be true or false, got {intercept!r}")
-        out[name] = _make(name, str(d.get("output", name)), list(regs), intercept, d.get("axis"), where=w)
+        bias = d.get("bias", "")
+        if bias not in BIAS_MODES + ("",):
+            raise ConfigError(f"{w}: bias must be one of {', '.join(BIAS_MODES)}, got {bias!r}")
+        out[name] = _make(name, str(d.get("output", name)), list(regs), intercept and bias != "none", d.get("axis"),
+                          where=w, bias=bias)
     return out
 
 

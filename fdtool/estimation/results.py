@@ -335,6 +335,7 @@ class EstimationResult:
             "segments": [list(s) for s in self.segments],
             "warnings": list(self.warnings),
             "steps": [dict(s) for s in self.steps],
+            **{k: self.extra[k] for k in ("segment_use", "conventions", "bias") if k in (self.extra or {})},
         }
 
 

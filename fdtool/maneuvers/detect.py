@@ -30,6 +30,8 @@ equation-error fit of the default model could reach there.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import warnings
 from typing import Any, Iterable, Sequence
@@ -347,7 +349,7 @@ def parse_ranges(ranges: Iterable[Any]) -> list[tuple[float, float]]:
 
 
 def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = None,
-                    settings: ManeuverSettings | None = None) -> list[Segment]:
+                    settings: ManeuverSettings | None = None, axes: Sequence[str] = ()) -> list[Segment]:
     """Segments for user-given time ranges, rated like detected ones.
 
     Parameters
@@ -360,6 +362,10 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
         For the predicted standard errors.
     settings : ManeuverSettings, optional
         Thresholds of the rating.
+    axes : sequence of str, optional
+        Per range, the axis the user assigned it to (``longitudinal``, ``lateral``; ``""``:
+        none, the segment is for every model).  An assigned segment is rated on its axis and
+        carries ``evidence["assigned_axes"]``.
 
     Returns
     -------
@@ -374,7 +380,9 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
     view = FlightView(flight, s.band_hz)
     t = view.t
     out = []
-    for a, b in parse_ranges(ranges):
+    axes = list(axes)
+    for k, (a, b) in enumerate(parse_ranges(ranges)):
+        assigned = axes[k] if k < len(axes) else ""
         if b <= t[0] or a >= t[-1]:
             raise ConfigError(f"segment {a:g}:{b:g} s lies outside the flight ({t[0]:g} to {t[-1]:g} s)")
         if a < t[0] or b > t[-1]:
@@ -392,5 +400,11 @@ def manual_segments(ranges: Iterable[Any], flight: FlightData, aircraft: Any = N
             top = max(peaks, key=lambda c: peaks[c])
             best = next(sp for sp in AXIS_SPECS if top in sp.inputs)
             kept = deliberate_inputs(view, best.inputs, i0, i1, s)[0]
-        out.append(rate_segment(view, aircraft, best, i0, i1, s, kind="manual", controls=kept))
+        if assigned:
+            best = next(sp for sp in AXIS_SPECS if sp.name == assigned)
+            kept = deliberate_inputs(view, best.inputs, i0, i1, s)[0]
+        seg = rate_segment(view, aircraft, best, i0, i1, s, kind="manual", controls=kept)
+        if assigned:
+            seg = dataclasses.replace(seg, evidence={**dict(seg.evidence), "assigned_axes": [assigned]})
+        out.append(seg)
     return out

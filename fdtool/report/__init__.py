@@ -35,6 +35,7 @@ from .tables import (
     maneuvers_csv,
     maneuvers_frame,
     maneuvers_json,
+    recipe_names,
 )
 
 #: stages of a run, in order; a run that stops after one writes the files of it and of those before
@@ -166,8 +167,8 @@ def _write_all(outcome: Any, folder: Path, settings: Any, aircraft: Any, truth: 
                                                  settings),
         "compat.json": lambda: dumps_json({**compat_dict(outcome.compat), "provenance": prov}),
         "compat.csv": lambda: compat_csv(outcome.compat),
-        "derivatives.csv": lambda: derivatives_csv(outcome.results),
-        "derivatives.json": lambda: derivatives_json(outcome.results, outcome.flight_id, prov),
+        "derivatives.csv": lambda: derivatives_csv(outcome.results, recipe_names(aircraft)),
+        "derivatives.json": lambda: derivatives_json(outcome.results, outcome.flight_id, prov, recipe_names(aircraft)),
         "derivatives.md": lambda: derivatives_markdown(outcome.results, f"Derivatives of flight {outcome.flight_id}"),
     }
     written = [atomic_write_text(folder / name, make()) for name, make in texts.items() if name in names]

@@ -108,6 +108,8 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
             "warnings": list(r.warnings),
             "rows": rows,
             "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
+            "conventions": dict((r.extra or {}).get("conventions") or {}),
+            "segment_use": list((r.extra or {}).get("segment_use") or ()),
         })
     man = maneuvers_frame(outcome.segments).to_dict(orient="records")
     compat_rows: list[dict[str, Any]] = []

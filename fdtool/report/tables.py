@@ -44,7 +44,27 @@ def _num(v: Any) -> float:
     return f
 
 
-def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
+def recipe_names(aircraft: Any) -> dict[str, str]:
+    """fdtool parameter name -> the name a reproduced analysis gives it (``[recipe.names]`` of the
+    aircraft config; empty when there is none).
+
+    Raises
+    ------
+    ConfigError
+        ``[recipe.names]`` is not a table of strings.
+    """
+    from ..errors import ConfigError
+
+    recipe = (getattr(aircraft, "extra", None) or {}).get("recipe") or {}
+    names = recipe.get("names", {}) if isinstance(recipe, Mapping) else None
+    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
+        raise ConfigError(f"{getattr(aircraft, 'path', '') or 'aircraft config'}: [recipe.names] must be a table "
+                          f"of fdtool parameter = \"recipe name\"")
+    return {str(k): v for k, v in names.items()}
+
+
+def derivatives_frame(results: Sequence[EstimationResult],
+                      names: Mapping[str, str] | None = None) -> pd.DataFrame:
     """All parameters of all models and methods, one row each, with the fit statistics.
 
     Parameters
@@ -58,7 +78,8 @@ def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
         Columns :data:`~fdtool.estimation.results.TABLE_COLUMNS`, then ``cov_type``
         (which standard error ``stderr`` is) and the fit statistics of the row's
         model and method (:data:`FIT_COLUMNS`: R², fit error s, PSE, condition
-        number, data points n, residual degrees of freedom).
+        number, data points n, residual degrees of freedom).  With ``names`` (:func:`recipe_names`),
+        a ``recipe_name`` column: each parameter's name in the analysis reproduced ("" if it has none).
     """
     frames = []
     for r in results:
@@ -71,18 +92,22 @@ def derivatives_frame(results: Sequence[EstimationResult]) -> pd.DataFrame:
             f[k] = _num(r.fit.get(k)) if k in r.fit else float("nan")
         frames.append(f)
     cols = list(TABLE_COLUMNS) + ["cov_type"] + list(FIT_COLUMNS)
+    if names:
+        cols.insert(2, "recipe_name")
+        for f in frames:
+            f["recipe_name"] = [names.get(p, "") for p in f["parameter"]]
     if not frames:
         return pd.DataFrame(columns=cols)
     return pd.concat(frames, ignore_index=True)[cols]
 
 
-def derivatives_csv(results: Sequence[EstimationResult]) -> str:
-    """``derivatives.csv`` text (full float precision, ``\\n`` line ends)."""
-    return derivatives_frame(results).to_csv(index=False, lineterminator="\n")
+def derivatives_csv(results: Sequence[EstimationResult], names: Mapping[str, str] | None = None) -> str:
+    """``derivatives.csv`` text (full float precision, ``\\n`` line ends; ``recipe_name`` with ``names``)."""
+    return derivatives_frame(results, names).to_csv(index=False, lineterminator="\n")
 
 
 def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
-                     provenance: Mapping[str, Any] | None = None) -> str:
+                     provenance: Mapping[str, Any] | None = None, names: Mapping[str, str] | None = None) -> str:
     """``derivatives.json`` text: per model and method the parameters, their covariance and fit statistics.
 
     ``cov`` is the covariance matrix that ``stderr`` comes from, rows and columns in the
@@ -97,10 +122,16 @@ def derivatives_json(results: Sequence[EstimationResult], flight_id: str = "",
         Flight identifier recorded in the file.
     provenance : mapping, optional
         fdtool version, settings hash, input sha256... recorded under ``provenance``.
+    names : mapping, optional
+        Parameter -> name in the reproduced analysis (:func:`recipe_names`): each parameter
+        row gets a ``recipe_name``.
     """
     models = []
     for r in results:
         d = r.to_dict()
+        if names:
+            for row in d["parameters"]:
+                row["recipe_name"] = names.get(row["parameter"], "")
         d["model"] = r.model or r.table.model
         d["method"] = r.method or r.table.method
         d["confidence"] = r.table.confidence
@@ -156,6 +187,7 @@ def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -
             lines += ["", f"Per-maneuver biases {t.names[folded[0]]} … {t.names[folded[-1]]}: {len(folded)} values "
                           f"from {_fmt(v.min(), 5)} to {_fmt(v.max(), 5)} (σ {_fmt(se.min(), 3)} to "
                           f"{_fmt(se.max(), 3)}); every one is in derivatives.csv."]
+        lines += conventions_lines(r)
         stats = [f"{k} = {_fmt(_num(r.fit[k]))}" for k in FIT_COLUMNS if k in r.fit]
         if stats:
             lines += ["", "Fit: " + ", ".join(stats) + "."]
@@ -163,6 +195,25 @@ def derivatives_markdown(results: Sequence[EstimationResult], title: str = "") -
             lines.append(f"- warning: {w}")
         lines.append("")
     return "\n".join(lines)
+
+
+def conventions_lines(r: EstimationResult) -> list[str]:
+    """Markdown lines of a result's conventions (normalisation, reference point, intercept) and the
+    use or not of every segment, with the reason (:func:`fdtool.estimation.api.segment_use`)."""
+    extra = r.extra or {}
+    conv = extra.get("conventions") or {}
+    lines: list[str] = []
+    if conv:
+        lines += ["", f"Conventions: {conv.get('rate_normalization', '')}; Cl, Cn on "
+                      f"{conv.get('lateral_reference', 'span')} ({_fmt(_num(conv.get('lateral_length_m')))} m), "
+                      f"Cm on c̄ ({_fmt(_num(conv.get('chord_m')))} m); moments about the "
+                      f"{conv.get('moment_reference', 'CG')}; intercept {conv.get('bias', extra.get('bias', ''))}."]
+    use = extra.get("segment_use") or ()
+    if use:
+        lines += ["", "| segment (s) | used | reason |", "|---|---|---|"]
+        lines += [f"| {_num(u.get('t_start')):.2f}–{_num(u.get('t_end')):.2f} | {'yes' if u.get('used') else 'no'} | "
+                  f"{u.get('reason', '')} |" for u in use]
+    return lines
 
 
 def maneuvers_frame(segments: Iterable[Any]) -> pd.DataFrame:

@@ -167,7 +167,8 @@ def test_settings_choose_the_preprocessing(tmp_path) -> None:
     es = Settings.from_toml(f).estimation
     check_settings(es)
     assert preprocessing_options(es) == {"smoothing": "spencer", "differentiation": "central17",
-                                         "smooth_regressors": True, "savgol_window_s": 0.0, "savgol_polyorder": 3}
+                                         "smooth_regressors": True, "savgol_window_s": 0.0, "savgol_polyorder": 3,
+                                         "rate_source": "regressor"}
     default = EstimationSettings()
     assert (default.smoothing, default.differentiation) == ("fourier", "fourier")
     for bad, match in (({"smoothing": "kalman"}, "estimation.smoothing = 'kalman'"),
