@@ -74,6 +74,28 @@ STAGE_CHANNELS: dict[str, tuple[str, ...]] = {"maneuvers": (), "compat": COMPAT_
                                               "estimate": REQUIRED_CHANNELS, "report": REQUIRED_CHANNELS}
 
 
+def stage_channels(stop_after: str, aircraft: AircraftConfig, settings: Settings) -> tuple[str, ...]:
+    """The channels a run up to ``stop_after`` needs (:data:`STAGE_CHANNELS`); an estimate whose named
+    models are all state-space rows needs only the channels of those rows (a simulated short-period
+    record of w, q, δe and a_z has no airspeed or lateral channels)."""
+    base = STAGE_CHANNELS[stop_after]
+    if stop_after not in ("estimate", "report"):
+        return base
+    from .estimation.models import resolve_models, state_row_channels
+
+    try:
+        specs = resolve_models(settings.estimation.models, aircraft.extra, (), aircraft.path or aircraft.name)
+    except FdtoolError:
+        return base  # the estimate stage reports the bad model with its own message
+    explicit = bool(settings.estimation.models) or bool((aircraft.extra or {}).get("models"))
+    if not explicit or not specs or any(sp.form != "state_space" for sp in specs):
+        return base
+    need: list[str] = []
+    for sp in specs:
+        need += [c for c in state_row_channels(sp) if c not in need]
+    return tuple(need)
+
+
 class PipelineError(FdtoolError):
     """A pipeline stage failed for a flight (the class :func:`identify` raises for an unknown error type)."""
 
@@ -320,7 +342,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
         # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
         # without them (on the ranges given, or the whole flight)
-        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=STAGE_CHANNELS[stop_after],
+        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=stage_channels(stop_after, ac, settings),
                                       need_controls=stop_after != "compat")
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)

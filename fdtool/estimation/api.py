@@ -363,6 +363,8 @@ def fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarr
     Angular accelerations and state derivatives enter as jω times the transform of ``z``
     rather than by numerical differencing; ``z`` is None when the output is fitted as it is.
     """
+    if spec.form == "state_space" and spec.output not in _STATE_OF:
+        return output_signal(spec, d), None  # a measured output (a_z), fitted as it is
     if spec.form == "state_space":
         state = _STATE_OF[spec.output]
         key = {"p": "pdot", "q": "qdot", "r": "rdot"}.get(state)

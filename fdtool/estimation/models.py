@@ -51,10 +51,12 @@ STATE_OUTPUTS: dict[str, tuple[str, str, str]] = {
     "beta_dot": ("Y", "lateral", "rad/s"),
     "p_dot": ("L", "lateral", "rad/s^2"),
     "r_dot": ("N", "lateral", "rad/s^2"),
+    # the vertical specific force row of the short-period model, a_z = Z_w w + Z_q q + Z_de de
+    "az": ("Z", "longitudinal", "m/s^2"),
 }
 #: dimensional regressors of the state-space form -> unit
 STATE_REGRESSORS: dict[str, str] = {
-    "alpha": "rad", "beta": "rad", "u": "m/s", "V": "m/s", "q": "rad/s", "p": "rad/s", "r": "rad/s",
+    "alpha": "rad", "beta": "rad", "u": "m/s", "V": "m/s", "w": "m/s", "q": "rad/s", "p": "rad/s", "r": "rad/s",
     "theta": "rad", "phi": "rad", "de": "rad", "da": "rad", "dr": "rad", "de_left": "rad",
     "de_right": "rad", "da_left": "rad", "da_right": "rad", "df": "rad", "dstab": "rad", "throttle": "1",
 }
@@ -293,7 +295,22 @@ def resolve_models(names: Sequence[str], extra: Mapping[str, Any] | None = None,
 _COEF_SIGNAL = {"p": "phat", "q": "qhat", "r": "rhat", "alphadot": "alphadothat"}
 #: state-space output -> signal of CoefficientData
 _STATE_SIGNAL = {"alpha_dot": "alphadot", "u_dot": "udot", "q_dot": "qdot", "beta_dot": "betadot",
-                 "p_dot": "pdot", "r_dot": "rdot"}
+                 "p_dot": "pdot", "r_dot": "rdot", "az": "az"}
+#: state-space output -> the logged channel it comes from
+_STATE_CHANNEL = {"alpha_dot": "alpha", "u_dot": "V", "q_dot": "q", "beta_dot": "beta", "p_dot": "p",
+                  "r_dot": "r", "az": "az"}
+
+
+def state_row_channels(spec: ModelSpec) -> tuple[str, ...]:
+    """Canonical channels a state-space row needs: its output's and its regressors' (``u`` as ``V``)."""
+    if spec.form != "state_space":
+        raise ConfigError(f"model {spec.name!r} is not a state-space row")
+    out = [_STATE_CHANNEL[spec.output]]
+    for r in spec.regressors:
+        c = "V" if r == "u" else r
+        if c not in out:
+            out.append(c)
+    return tuple(out)
 #: a combined control that may be logged as separate surfaces instead
 _SPLIT = {"de": ("de_left", "de_right"), "da": ("da_left", "da_right")}
 
