@@ -27,9 +27,11 @@ from ..errors import ConfigError, DataQualityWarning, EstimationError, Identifia
 from ..flight import FlightData
 from ..settings import EstimationSettings
 from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2, Segment, as_segment
-from .coefficients import CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients
+from .coefficients import (RATE_SOURCES, CoefficientData, check_preprocessing, preprocessing_options,
+                           segment_coefficients)
 from .covariance import COV_TYPES, apply_policy
-from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
+from .models import (BIAS_MODES, ModelSpec, available_regressors, output_signal, regressor_signal,
+                     resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
 from .results import DerivativeTable, EstimationResult, is_bias_parameter
 from .stepwise import stepwise
@@ -49,6 +51,11 @@ def check_settings(settings: EstimationSettings) -> None:
     if not 0.0 < settings.confidence < 1.0:
         raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
     check_preprocessing(settings)
+    if settings.bias not in BIAS_MODES:
+        raise ConfigError(f"estimation.bias = {settings.bias!r}: use one of {', '.join(BIAS_MODES)}")
+    if settings.rate_regressors not in RATE_SOURCES:
+        raise ConfigError(f"estimation.rate_regressors = {settings.rate_regressors!r}: use one of "
+                          f"{', '.join(RATE_SOURCES)}")
     if not (np.isfinite(settings.free_response_s) and settings.free_response_s >= 0):
         raise ConfigError(f"estimation.free_response_s = {settings.free_response_s!r} must be a number >= 0 (s)")
     if not 0.0 <= settings.freq_min_hz < settings.freq_max_hz or settings.freq_step_hz <= 0:
@@ -202,6 +209,8 @@ def fit_equation_error(
     if not datas:
         raise EstimationError(f"model {spec.name!r}: no segments to fit")
     mode = spec.bias_mode(settings.bias)
+    if mode not in BIAS_MODES:
+        raise ConfigError(f"estimation.bias = {settings.bias!r}: use one of {', '.join(BIAS_MODES)}")
     notes: list[str] = []
     regs, n_ = available_regressors(spec, datas)
     notes += n_

@@ -49,12 +49,35 @@ def test_good_config_loads() -> None:
     ("geometry", "chord_m", -1.0, "chord_m must be a positive number"),
     ("aero", "Cm_q", float("nan"), "aero.Cm_q must be a finite number"),
     ("flight_condition", "V_mps", "fast", "flight_condition.V_mps must be a number"),
+    ("geometry", "rate_normalization", "c/2V", "geometry.rate_normalization = 'c/2V'"),
+    ("geometry", "lateral_reference", "semi", "geometry.lateral_reference = 'semi'"),
+    ("geometry", "moment_reference_m", [0.0, 1.0], "geometry.moment_reference_m must be a list of three"),
+    ("sensors.alpha_vane", "bias", [0.0, "x", 0.0], "sensors.alpha_vane.bias must be a list of three numbers"),
+    ("propulsion", "engines", {"position_m": [0, 0, 0]}, "propulsion.engines must be a list"),
+    ("propulsion", "engines", [{"position_m": [0, 0, 0]}], "missing propulsion.engines\\[0\\].thrust_channel"),
+    ("propulsion", "engines", [{"position_m": [0, 0, 0], "thrust_channel": "thrust", "pos": 1}],
+     "unknown key\\(s\\) in propulsion.engines\\[0\\]: pos"),
 ])
 def test_bad_values_are_named(table: str, key: str, value, msg: str) -> None:  # noqa: ANN001
     d = _with(table, key, value) if table in BASE or table.startswith("sensors.") else {**BASE, table: {key: value}}
-    with pytest.raises(ConfigError, match=msg.replace("(", r"\(").replace(")", r"\)")) as e:
+    pattern = msg if "\\" in msg else msg.replace("(", r"\(").replace(")", r"\)")
+    with pytest.raises(ConfigError, match=pattern) as e:
         AircraftConfig.from_dict(d, "t.toml")
     assert str(e.value).startswith("t.toml: ") and "\n" not in str(e.value)
+
+
+def test_conventions_keys_round_trip() -> None:
+    d = {**BASE, "geometry": {**BASE["geometry"], "moment_reference_m": [0.1, 0.0, -0.2], "rate_normalization": "V",
+                              "lateral_reference": "half_span"},
+         "sensors": {"rate_gyro": {"bias": [1e-3, 0.0, -1e-3]}},
+         "propulsion": {"engines": [{"position_m": [-1.0, -3.0, 0.0], "thrust_channel": "thrust_left"}]}}
+    ac = AircraftConfig.from_dict(d, "t.toml")
+    assert ac.lateral_length_m == 5.9 and ac.rate_divisor == 1.0 and ac.sensors["rate_gyro"].bias == (1e-3, 0.0, -1e-3)
+    assert ac.propulsion["engines"][0]["incidence_deg"] == 0.0 and ac.propulsion["engines"][0]["name"] == "engine1"
+    back = AircraftConfig.from_dict(ac.to_dict(), "t.toml")
+    assert back == ac.replace(path="t.toml")
+    assert ac.conventions()["moment_reference"] == "[0.1, 0.0, -0.2] m from the CG (body axes)"
+    assert AircraftConfig.from_dict(BASE).conventions()["moment_reference"] == "CG"
 
 
 def test_reference_configs_pass(configs_dir: Path) -> None:
