@@ -86,3 +86,39 @@ def test_maneuvers_and_compat_stop_after_their_stage(files: tuple[Path, Path], t
     # the same analysis rate from every command
     rates = {json.loads((d / "outcome.json").read_text())["summary"]["rate_hz"] for d in (tmp_path / "m", ident)}
     assert rates == {50.0}
+
+
+def test_estimate_of_several_files_takes_each_as_a_segment(files: tuple[Path, Path], tmp_path: Path) -> None:
+    """``fdtool estimate A B``: the files are the records of one analysis, each one segment used by every
+    model (listed with its reason in derivatives.json and outcome.json)."""
+    log, cfg = files
+    fl2, _, _ = simulate(6, duration=12.0, coloured_noise=0.003)
+    log2 = write(fl2, tmp_path / "second.csv")
+    out = tmp_path / "two"
+    assert _run("estimate", str(log), str(log2), "--aircraft", str(cfg), "--set", "report.figures=false",
+                "--set", "estimation.methods=['ee']", "--out", str(out)) == 0
+    d = json.loads((out / "derivatives.json").read_text())
+    for m in d["models"]:
+        assert [u["used"] for u in m["segment_use"]] == [True, True]
+        assert all(u["reason"].startswith("user segment: used by every model") for u in m["segment_use"])
+        assert m["fit"]["n_segments"] == 2
+    o = json.loads((out / "outcome.json").read_text())
+    assert len(o["summary"]["segment_use"]) == len(d["models"])
+    segs = d["models"][0]["segment_use"]
+    assert segs[0]["t_end"] < segs[1]["t_start"]  # the second record after the first, nothing across the boundary
+
+
+def test_state_space_rows_need_only_their_channels() -> None:
+    from fdtool.aircraft import AircraftConfig
+    from fdtool.pipeline import STAGE_CHANNELS, stage_channels
+    from fdtool.settings import Settings
+
+    ac = AircraftConfig.from_dict({
+        "geometry": {"wing_area_m2": 1.0, "span_m": 1.0, "chord_m": 1.0},
+        "mass": {"mass_kg": 1.0, "Ixx_kgm2": 1.0, "Iyy_kgm2": 1.0, "Izz_kgm2": 1.0},
+        "models": {"Z": {"output": "az", "regressors": ["w", "q", "de"], "intercept": False},
+                   "M": {"output": "q_dot", "regressors": ["w", "q", "de"], "intercept": False}}})
+    assert stage_channels("estimate", ac, Settings()) == ("az", "w", "q", "de")
+    assert stage_channels("maneuvers", ac, Settings()) == STAGE_CHANNELS["maneuvers"]
+    mixed = Settings.from_dict({"estimation": {"models": ["Z", "Cm"]}})
+    assert stage_channels("estimate", ac, mixed) == STAGE_CHANNELS["estimate"]  # a coefficient model needs all
