@@ -283,7 +283,8 @@ class AircraftConfig:
         geo = table("geometry")
         rate_norm = geo.get("rate_normalization", "2V")
         if rate_norm not in ("2V", "V"):
-            raise ConfigError(f"{where}: geometry.rate_normalization = {rate_norm!r}: use \"2V\" (q c/2V) or \"V\" (q c/V)")
+            raise ConfigError(f"{where}: geometry.rate_normalization = {rate_norm!r}: use \"2V\" (q c/2V) "
+                              f"or \"V\" (q c/V)")
         lat_ref = geo.get("lateral_reference", "span")
         if lat_ref not in ("span", "half_span"):
             raise ConfigError(f"{where}: geometry.lateral_reference = {lat_ref!r}: use \"span\" or \"half_span\"")

@@ -597,7 +597,8 @@ def compute_coefficients(
     # states are regressors
     sig.update(reg)
     if "alphadot" in sig and "V" in sig:
-        sig["alphadothat"] = sig["alphadot"] * c / (kdiv * sig["V"])  # α̇ c̄ / 2V, the Cm_alphadot regressor
+        # α̇ c̄ / 2V (or / V, rate_normalization), the Cm_alphadot regressor
+        sig["alphadothat"] = sig["alphadot"] * c / (kdiv * sig["V"])
     if "qbar" in sig:
         qbar = sig["qbar"]
         if np.any(qbar <= 0):

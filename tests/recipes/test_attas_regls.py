@@ -90,7 +90,9 @@ def record(M: np.ndarray) -> dict[str, np.ndarray]:
     Cm = (IY * qd + (p**2 - r**2) * IXZ - p * r * (IZ - IX) - F * ENG_Z) / (qS * CBAR)
     Cn = (IZ * rd - IXZ * pd_ + IXZ * q * r - (IX - IY) * p * q - dF * ENG_Y) / (qS * BREF)
     x, y, z = MREF
-    Cl, Cm, Cn = Cl - CZ * y / BREF + CY * z / BREF, Cm - CX * z / CBAR + CZ * x / CBAR, Cn - CY * x / BREF + CX * y / BREF
+    Cl = Cl - CZ * y / BREF + CY * z / BREF
+    Cm = Cm - CX * z / CBAR + CZ * x / CBAR
+    Cn = Cn - CY * x / BREF + CX * y / BREF
     # step 7: rates of the regressors as logged (the recipe's quirk), V the smoothed CG airspeed
     pu, qu, ru = raw_rates.T
     return {"CD": CD, "CL": CL, "Cm": Cm, "CY": CY, "Cl": Cl, "Cn": Cn, "alpha": als, "beta": bes,
