@@ -219,7 +219,9 @@ def read(path: str | Path | Sequence[str | Path], format: str | None = None, **o
         if fmt != "csv":
             if len(files) == 1:
                 return read(files[0], format=fmt, **options)
-            raise ReaderError(f"{files[0]}: only CSV flights can be read from several files (format {fmt!r})")
+            # a format that holds a whole flight per file (MATLAB, ASCII tables, binary logs): the
+            # files are records of one analysis, end to end on one time axis (fdtool.io.records)
+            return read_records(files, format=format, **options)
         from .csv import read_csv
 
         return read_csv(files, **options)
