@@ -70,6 +70,13 @@ class CompatSettings:
         α, β, φ, θ).
     apply : bool
         Hand the corrected flight to later stages.
+    apply_significant_only : bool
+        Correct only the instrument errors found significant at ``confidence`` (the others
+        are reported, not applied).  A correction the data do not establish moves the later
+        estimates by its own estimation error, which their σ does not include: on the F-4
+        sample design an airspeed bias of 14 ± 8 m/s (confounded with each maneuver's
+        initial velocity) rescaled p̂, q̂, r̂ by 5 % and put Cl_p 2.5 σ off
+        (``benchmarks/README.md``, coverage).
     max_iter : int
         Iteration limit of the Gauss–Newton / Levenberg–Marquardt search.
     tol : float
@@ -96,6 +103,7 @@ class CompatSettings:
     enabled: bool = True
     estimate: tuple[str, ...] = ()
     apply: bool = True
+    apply_significant_only: bool = True
     max_iter: int = 50
     tol: float = 1e-3
     wind: bool = False

@@ -204,6 +204,7 @@ def reconstruct(
 
     rows = []
     x0_rows = []
+    unapplied: set[str] = set()
     fpos = {j: i for i, j in enumerate(free)}
     for j, p in enumerate(params):
         if j in undetermined:
@@ -221,6 +222,9 @@ def reconstruct(
                             "determined": det, "unit": p.unit})
             continue
         sig = bool(det and abs(val - p.nominal) > z * se)
+        if det and not sig and settings.apply_significant_only and p.kind != "wind":  # instrument errors only
+            note = "not applied: not significant (compat.apply_significant_only)"
+            unapplied.add(p.name)
         rows.append({"parameter": p.name, "value": val, "stderr": se,
                      "ci_low": val - z * se if det else float("nan"), "ci_high": val + z * se if det else float("nan"),
                      "significant": sig, "determined": det, "nominal": p.nominal, "stderr_conventional": se_w,
@@ -246,10 +250,11 @@ def reconstruct(
         recon[c] = np.concatenate([y[:, k] for y in Y])
     time = np.concatenate([model.t[i0:i1] for (i0, i1, _, _) in segs])
 
-    est = {p.name: float(th[j]) for j, p in enumerate(params) if j not in undetermined and p.kind != "x0"}
+    est = {p.name: float(th[j]) for j, p in enumerate(params)
+           if j not in undetermined and p.kind != "x0" and p.name not in unapplied}
     need_air = any(c not in flight for c in AIR) and all(c in flight for c in VEL + ATT)
     corrected = correct_flight(flight, est, aircraft, model.pqr_dot, step_params={
-        "mode": mode, "segments": [[a, b] for (_, _, a, b) in segs],
+        "mode": mode, "segments": [[a, b] for (_, _, a, b) in segs], "not_applied": sorted(unapplied),
         "airdata_from_inertial": [c for c in AIR if c not in flight] if need_air else []})
     info.update({"mode": mode, "outputs": outputs, "inputs": list(INPUTS), "cov_type": settings.cov_type,
                  "confidence": settings.confidence, "lever_arms_m": {

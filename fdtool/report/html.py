@@ -59,11 +59,13 @@ def _start_time(ns: Any) -> str:
         return "not recorded"
 
 
-def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = None) -> list[dict[str, Any]]:
+def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = None,
+                    notes: Mapping[str, str] | None = None) -> list[dict[str, Any]]:
     """Rows of the report's derivative tables (one per model, method and parameter).
 
     Adds the relative standard error and, when a truth is known (simulated flights),
-    the truth and whether the interval covers it.
+    the truth, whether the interval covers it and ``truth_note``: what the model can and
+    cannot see of that truth (:func:`fdtool.report.truth.truth_notes`, given as ``notes``).
     """
     rows = []
     for r in results:
@@ -78,6 +80,7 @@ def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = 
                 "ci_high": float(ci[i, 1]), "unit": t.units[i] if t.units else "",
                 "rel": abs(se / v) if v else float("inf"),
                 "truth": tv,
+                "truth_note": (notes or {}).get(n, ""),
                 "covered": (None if tv is None else bool(ci[i, 0] <= float(tv) <= ci[i, 1])),
             }
             row["bias"] = is_bias_parameter(n)
@@ -92,13 +95,13 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
     """Everything ``report.html`` shows, as plain values."""
     from .tables import jsonable, maneuvers_frame
 
-    from .truth import comparable_truth
+    from .truth import comparable_truth, truth_notes
 
     results = list(outcome.results)
     truth_d = comparable_truth(truth, (n for r in results for n in r.table.names), getattr(aircraft, "chord_m", None))
     models: list[dict[str, Any]] = []
     for r in results:
-        all_rows = derivative_rows([r], truth_d)
+        all_rows = derivative_rows([r], truth_d, truth_notes(truth, r.table.names))
         biases = [row for row in all_rows if row["bias"]]
         rows = [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)]
         models.append({

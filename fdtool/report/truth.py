@@ -9,6 +9,10 @@ from typing import Any, Iterable, Mapping
 #: coefficients whose q derivative absorbs the α̇ derivative when the model has no α̇ term
 _ALPHADOT_COEFS = ("CX", "CZ", "CL", "CD", "Cm")
 
+#: longitudinal and lateral-directional coefficients (for the model-structure notes)
+_LON_COEFS = ("CX", "CZ", "CL", "CD", "Cm")
+_LAT_COEFS = ("CY", "Cl", "Cn")
+
 
 def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
                      chord_m: float | None = None) -> dict[str, float]:
@@ -64,6 +68,70 @@ def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
             elif f"Z_{reg}" in dim:
                 d[name] += ad * k * float(dim[f"Z_{reg}"])
     return d
+
+
+def truth_notes(truth: Mapping[str, Any] | None, fitted: Iterable[str]) -> dict[str, str]:
+    """What each fitted derivative's model can and cannot see of the simulator's truth.
+
+    One line per fitted nondimensional derivative (``C*_x``; intercepts get none), for the
+    report's truth column: ``visible`` when the simulated aerodynamics of that coefficient are
+    linear in the model's regressors, otherwise what the truth beside it contains or why it
+    has none.  The reasons, measured on the bundled sample designs
+    (``benchmarks/coverage.py``, ``docs/truth.md``):
+
+    * **α̇ folded**: the model has no α̇ term but the simulator has C_α̇; the truth given is
+      :func:`comparable_truth`'s, the α̇ derivative folded through the α̇ equation.
+    * **no truth (body axes)**: CX, CZ of the nonlinear simulator, which is linear in wind
+      axes (CL, CD): the body-axis coefficients carry ΔCL·Δα products.
+    * **airspeed not modelled**: the simulator has C_u ≠ 0 and the model no ``u`` regressor;
+      the C_u û term is unmodelled (small on short maneuvers, not on long segments).
+    * **gust roll rate not measured**: with turbulence the aerodynamics see p − p_g and the
+      log only p; every derivative of a model with a ``p`` regressor is biased by that
+      unmeasured process noise (a filter-error method would be needed).
+    * **post-failure**: a failure flight; its truth is the post-failure derivatives.
+
+    Parameters
+    ----------
+    truth : mapping or None
+        Content of a simulator ``<log>.truth.json``.
+    fitted : iterable of str
+        Names of the fitted parameters.
+
+    Returns
+    -------
+    dict
+        Parameter name -> note (empty without a truth).
+    """
+    if not truth:
+        return {}
+    d = truth.get("derivatives") or {}
+    fitted = [str(n) for n in fitted]
+    names = set(fitted)
+    nonlinear = truth.get("fidelity") == "nonlinear"
+    turbulent = bool(truth.get("turbulence"))
+    failed = bool(truth.get("failures"))
+    out: dict[str, str] = {}
+    for name in fitted:
+        coef, _, reg = name.partition("_")
+        if not reg or reg == "0" or reg.startswith("0_") or coef not in _LON_COEFS + _LAT_COEFS:
+            continue
+        regs = {n.partition("_")[2] for n in names if n.startswith(coef + "_")}
+        notes = []
+        if coef in ("CX", "CZ") and nonlinear:
+            notes.append("no truth: the simulator is linear in wind axes (CL, CD); body-axis CX, CZ "
+                         "carry dCL*dalpha products")
+        if coef in _LON_COEFS and float(d.get(f"{coef}_alphadot", 0.0) or 0.0) and "alphadot" not in regs \
+                and coef not in ("CX", "CZ"):
+            notes.append(f"alphadot folded: truth includes {coef}_alphadot through the alphadot equation")
+        if coef in _LON_COEFS and float(d.get(f"{coef}_u", 0.0) or 0.0) and "u" not in regs:
+            notes.append(f"airspeed not modelled: {coef}_u = {float(d[f'{coef}_u']):.3g} with no u regressor")
+        if coef in _LAT_COEFS and turbulent and "p" in regs:
+            notes.append("gust roll rate not measured: the aerodynamics see p - p_g, the log p "
+                         "(process noise a regression cannot see)")
+        if failed:
+            notes.append("post-failure derivatives")
+        out[name] = "; ".join(notes) if notes else "visible: linear in the model's regressors"
+    return out
 
 
 def load_truth(log_path: str | Path) -> dict | None:

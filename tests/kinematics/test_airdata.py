@@ -11,6 +11,7 @@ from fdtool.errors import EstimationError, IdentifiabilityWarning
 from fdtool.flight import Channel, FlightData
 from fdtool.kinematics import reconstruct
 from fdtool.kinematics.airdata import airdata_from_inertial, estimate_wind
+from fdtool.settings import CompatSettings
 
 from ._truth import DEG, ERRORS, make_flight
 
@@ -54,7 +55,8 @@ def test_no_vane_flight_gets_air_data_and_imu_biases():
 def test_pitot_without_vanes_uses_the_wind_triangle():
     ch = INERTIAL + ("V",)
     fl, tr = make_flight(42, channels=ch, wind_ned=WIND, duration_s=30.0)
-    res = reconstruct(fl, None)
+    # every estimated correction applied (the V bias injected is not significant on this flight)
+    res = reconstruct(fl, None, CompatSettings(apply_significant_only=False))
     # with a pitot, the inertial velocity and the wind join the output-error fit
     assert res.info["wind"]["method"] == "output-error fit"
     assert "vn" in res.residuals

@@ -188,7 +188,12 @@ def test_corrected_flight_records_lever_arm_corrections():
     step = res.corrected.history[-1]
     assert step.name == "compat"
     assert step.params["accelerometer_to_cg"] and step.params["vanes_to_cg"]
-    assert set(step.params["applied"]) == set(res.table["parameter"])
+    # the significant corrections are applied, the others listed as not applied
+    # (compat.apply_significant_only)
+    tb = res.table.set_index("parameter")
+    assert set(step.params["applied"]) == set(tb.index[tb["significant"]])
+    assert set(step.params["not_applied"]) == set(tb.index[~tb["significant"]])
+    assert all(tb.loc[p, "note"].startswith("not applied") for p in step.params["not_applied"])
     # alpha moved to the CG although there is no beta channel: the time-varying lever-arm
     # effect (q x / V, about ±0.5 deg here) is gone; the offset is the alpha_bias uncertainty
     err = res.corrected.values("alpha") - tr["alpha"]
@@ -222,7 +227,7 @@ def test_gyro_scale_factors_on_request():
     fl, _ = make_flight(16, errors=errors, duration_s=20.0)
     names = ("p_bias", "q_bias", "r_bias", "ax_bias", "ay_bias", "az_bias", "V_bias", "alpha_scale",
              "alpha_bias", "beta_bias", "p_scale", "q_scale", "r_scale")
-    res = reconstruct(fl, None, CompatSettings(estimate=names))
+    res = reconstruct(fl, None, CompatSettings(estimate=names, apply_significant_only=False))
     assert res.table["determined"].all()
     z = _z(res, errors)
     assert np.all(np.abs(z) < 3.0), dict(zip(res.table["parameter"], np.round(z, 2)))

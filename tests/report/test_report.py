@@ -239,3 +239,25 @@ def test_truth_folds_alphadot_through_the_whole_alphadot_equation():
     short = comparable_truth(truth, fitted)
     assert short["Cm_alpha"] == -0.4 and short["Cm_q"] == pytest.approx(-4.0)
     assert comparable_truth(truth, fitted + ["Cm_alphadot"], chord_m=4.877)["Cm_alpha"] == -0.4
+
+
+def test_truth_notes_say_what_each_model_can_see():
+    """Per fitted derivative, what of the simulator's truth its model can see (the report's column)."""
+    from fdtool.report.truth import truth_notes
+
+    truth = {"fidelity": "nonlinear", "turbulence": {"model": "Dryden", "intensity": "light"},
+             "derivatives": {"Cm_alphadot": -1.3, "Cm_u": -0.117, "CL_alphadot": 0.0, "CL_u": 0.0}}
+    fitted = ["Cm_alpha", "Cm_q", "Cm_0_s1", "CX_alpha", "CL_alpha", "Cl_beta", "Cl_p", "Cl_0", "CY_beta"]
+    n = truth_notes(truth, fitted)
+    assert "Cm_0_s1" not in n and "Cl_0" not in n  # intercepts carry no note
+    assert "alphadot folded" in n["Cm_q"] and "airspeed not modelled" in n["Cm_q"]
+    assert n["CX_alpha"].startswith("no truth")
+    assert n["CL_alpha"].startswith("visible")  # its alphadot and u derivatives are zero
+    assert "gust roll rate" in n["Cl_beta"] and "gust roll rate" in n["Cl_p"]
+    assert n["CY_beta"].startswith("visible")  # no p regressor in this CY model
+    # the model with the alphadot and u terms sees them; no turbulence, no gust note
+    calm = dict(truth, turbulence=None)
+    n2 = truth_notes(calm, ["Cm_alpha", "Cm_alphadot", "Cm_u", "Cl_p"])
+    assert n2["Cm_alpha"].startswith("visible") and n2["Cl_p"].startswith("visible")
+    assert "post-failure" in truth_notes(dict(calm, failures=[{}]), ["Cl_p"])["Cl_p"]
+    assert truth_notes(None, fitted) == {}
