@@ -89,10 +89,9 @@ def run_one(name: str, seed: int, overrides: dict[str, Any] | None = None) -> li
     from fdtool.settings import Settings
     from fdtool.sim.simulate import simulate_flight
 
-    _, kw = designs()[name]
-    kw = dict(kw)
-    cfg = REPO / "configs" / f"{kw.pop('aircraft')}.toml"
-    inputs, duration = kw.pop("inputs"), kw.pop("duration_s")
+    from make_sample_data import simulation_args
+
+    cfg, inputs, duration, kw = simulation_args(name)
     kw["seed"] = int(seed)
     sim = simulate_flight(cfg, inputs, duration, **kw)
     ac = AircraftConfig.from_toml(cfg)

@@ -55,12 +55,12 @@ FLIGHTS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
-def make(name: str, out_dir: Path = REPO / "sample_data") -> tuple[Path, Path]:
-    """Write sample flight ``name`` (and its truth file) into ``out_dir``; return both paths."""
+def simulation_args(name: str) -> tuple[Path, str, float, dict[str, Any]]:
+    """``simulate_flight``'s arguments of sample flight ``name``: aircraft config, inputs, duration (s)
+    and the keyword options (``benchmarks/coverage.py`` re-simulates the designs with other seeds)."""
     from fdtool.sim.sensors import SensorSpec
-    from fdtool.sim.simulate import simulate_to_file
 
-    file_name, kw = FLIGHTS[name]
+    _, kw = FLIGHTS[name]
     args = dict(kw)
     # The sample flights keep seed 000's noise convention (sigma = level x range / 3 over the
     # record, as sample_data/README.md says): the simulator's default became the trim-relative
@@ -70,7 +70,15 @@ def make(name: str, out_dir: Path = REPO / "sample_data") -> tuple[Path, Path]:
     aircraft = REPO / "configs" / f"{args.pop('aircraft')}.toml"
     inputs = args.pop("inputs")
     duration = args.pop("duration_s")
-    _, log, truth = simulate_to_file(out_dir / file_name, aircraft, inputs, duration, overwrite=True, **args)
+    return aircraft, inputs, duration, args
+
+
+def make(name: str, out_dir: Path = REPO / "sample_data") -> tuple[Path, Path]:
+    """Write sample flight ``name`` (and its truth file) into ``out_dir``; return both paths."""
+    from fdtool.sim.simulate import simulate_to_file
+
+    aircraft, inputs, duration, args = simulation_args(name)
+    _, log, truth = simulate_to_file(out_dir / FLIGHTS[name][0], aircraft, inputs, duration, overwrite=True, **args)
     return log, truth
 
 
