@@ -196,10 +196,12 @@ def aircraft_hash(aircraft: AircraftConfig) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
-def flight_id_of(path: str | Path) -> str:
+def flight_id_of(path: str | Path | list[Path]) -> str:
     """Flight identifier a path gets before it is read (file name up to the first dot, made safe
     by :func:`fdtool.outputs.safe_flight_id`), the same rule as :attr:`FlightData.flight_id` for
-    files without an id of their own."""
+    files without an id of their own; several record files give their ids joined by ``+``."""
+    if isinstance(path, (list, tuple)):
+        return safe_flight_id("+".join(Path(str(p)).name.split(".")[0] for p in path))
     return safe_flight_id(Path(str(path)).name.split(".")[0])
 
 
