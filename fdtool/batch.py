@@ -62,14 +62,20 @@ class BatchResult:
 
     @property
     def exit_code(self) -> int:
-        """0 all ok, 2 every flight failed on its input (or usage), 1 some flight failed."""
+        """0 all ok (accepted or review), 4 a flight rejected, 2 every flight failed on its input (or usage),
+        1 some flight failed."""
         return exit_code(self.outcomes)
+
+
+#: exit status of a run whose flights were all analysed, one of them ``rejected`` by its verdict
+REJECTED_EXIT = 4
 
 
 def exit_code(outcomes: Sequence[FlightOutcome]) -> int:
     """CLI exit status for a set of flights.
 
-    0 when no flight failed; 2 when every flight failed and every failure was an
+    0 when no flight failed and none was rejected (:mod:`fdtool.verdict`; ``review`` is 0);
+    :data:`REJECTED_EXIT` (4) when none failed but one was rejected; 2 when every flight failed and every failure was an
     input error (unreadable file, missing channels, bad config, an output folder
     that cannot be written or already exists: nothing could be done); 1 otherwise
     (a flight failed in its analysis or its worker died, the others were processed
@@ -77,7 +83,9 @@ def exit_code(outcomes: Sequence[FlightOutcome]) -> int:
     """
     failed = [o for o in outcomes if o.status == "failed"]
     if not failed:
-        return 0
+        # the verdict: a flight whose results must not be used is not a success; one to review is
+        # (its results are written and usable with care; the verdict is in outcome.json)
+        return REJECTED_EXIT if any(o.verdict_name == "rejected" for o in outcomes) else 0
     if len(failed) == len(outcomes) and all(o.is_input_error for o in failed):
         return 2
     return 1
@@ -254,7 +262,8 @@ def run_batch(
                 o = FlightOutcome.from_dict(d)
             outcomes[i] = o
             n_done += 1
-            msg = "ok" if o.status == "ok" else f"FAILED: {o.error}"
+            # the error itself is printed once, by the command, when the batch is done
+            msg = o.verdict_name if o.status == "ok" else f"FAILED in {o.stage}"
             log.info("[%d/%d] %s: %s (%.1f s)", n_done, len(paths), o.flight_id, msg, o.timings.get("total", 0.0))
     result = BatchResult(tuple(o for o in outcomes if o is not None), out_dir=str(out_root))
     # when every flight failed on its input nothing was analysed: a campaign summary of only failures
@@ -267,4 +276,4 @@ def run_batch(
     return result
 
 
-__all__ = ["BatchResult", "STAGE_MODULES", "exit_code", "run_batch"]
+__all__ = ["BatchResult", "REJECTED_EXIT", "STAGE_MODULES", "exit_code", "run_batch"]

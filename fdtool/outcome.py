@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping
 from .aircraft import AircraftConfig
 from .errors import ConfigError, MappingError, OutputError, OutputExistsError, ReaderError
 from .outputs import safe_flight_id
+from .verdict import Verdict
 from .version import __version__
 
 if TYPE_CHECKING:
@@ -90,6 +91,9 @@ class FlightOutcome:
     last_stage : str
         The last stage the run was asked for (:data:`fdtool.pipeline.STAGES`: ``"maneuvers"``,
         ``"compat"``, ``"estimate"`` or ``"report"``, the whole of ``fdtool identify``).
+    verdict : Verdict or None
+        ``accepted`` / ``review`` / ``rejected`` for the flight and each model, with the findings
+        behind it (:func:`fdtool.verdict.judge`); None for a failed flight.
     """
 
     flight_id: str
@@ -113,11 +117,17 @@ class FlightOutcome:
     flight: Any = None
     summary: dict[str, Any] = field(default_factory=dict)
     last_stage: str = "report"
+    verdict: Any = None
 
     @property
     def ok(self) -> bool:
         """True unless the flight failed."""
         return self.status != "failed"
+
+    @property
+    def verdict_name(self) -> str:
+        """The flight's verdict (``accepted``, ``review``, ``rejected``), or its status when it has none."""
+        return self.verdict.verdict if self.verdict is not None else self.status
 
     @property
     def is_input_error(self) -> bool:
@@ -157,6 +167,7 @@ class FlightOutcome:
             "out_dir": self.out_dir,
             "summary": self.summary,
             "last_stage": self.last_stage,
+            "verdict": self.verdict.to_dict() if self.verdict is not None else None,
         }
 
     @classmethod
@@ -171,7 +182,7 @@ class FlightOutcome:
             input_sha256=str(d.get("input_sha256", "")), aircraft=str(d.get("aircraft", "")),
             aircraft_sha256=str(d.get("aircraft_sha256", "")), command_line=str(d.get("command_line", "")),
             out_dir=str(d.get("out_dir", "")), summary=dict(d.get("summary", {})),
-            last_stage=str(d.get("last_stage", "report")),
+            last_stage=str(d.get("last_stage", "report")), verdict=Verdict.from_dict(d.get("verdict")),
         )
 
     @classmethod

@@ -32,7 +32,7 @@ import traceback
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterable, Iterator, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .channels import apply_mapping
@@ -49,6 +49,7 @@ from .maneuvers import detect_maneuvers, manual_segments
 from .outcome import INPUT_ERRORS, FlightOutcome, aircraft_hash, flight_id_of, one_line, unique_warnings
 from .outputs import flight_folder, safe_flight_id
 from .settings import Settings
+from .verdict import judge
 from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
 log = logging.getLogger(__name__)
@@ -178,6 +179,7 @@ class _Record:
         self.stage = "setup"
         self.timings: dict[str, float] = {}
         self.warnings: list[str] = []
+        self._seen: set[str] = set()
 
     @contextlib.contextmanager
     def step(self, name: str) -> Iterator[None]:
@@ -191,11 +193,22 @@ class _Record:
                 yield
             finally:
                 self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t0
-                self.warnings.extend(_prefixed(name, w.message) for w in caught)
+                self.add(_prefixed(name, w.message) for w in caught)
 
     def note(self, stage: str, message: str) -> None:
         """A warning of ``stage`` that did not come through :mod:`warnings`."""
-        self.warnings.append(_prefixed(stage, message))
+        self.add([_prefixed(stage, message)])
+
+    def add(self, messages: Iterable[str]) -> None:
+        """Keep warnings and log each new one as it occurs (the CLI shows them while the flight runs)."""
+        for m in messages:
+            # the same warning often arrives twice with different prefixes (warnings.warn and a
+            # result's warnings): shown once, by the rule of unique_warnings
+            body = m.split(": ", 1)[1] if ": " in m else m
+            if body not in self._seen:
+                self._seen.add(body)
+                log.warning("%s: %s", self.flight_id, m)
+            self.warnings.append(m)
 
 
 @dataclass(frozen=True)
@@ -338,10 +351,16 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             if not results:
                 raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
             for r in results:
-                rec.warnings.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
+                rec.add(f"{r.model} ({r.method}): {w}" for w in r.warnings)
+
+        verdict = judge(flight, ac, segments, usable, results, unique_warnings(rec.warnings), settings,
+                        estimated=upto >= STAGES.index("estimate"))
+        n = verdict.counts()
+        log.info("%s: verdict %s (%d error(s), %d caution(s), %d note(s))", rec.flight_id, verdict.verdict,
+                 n["error"], n["caution"], n["note"])
 
         def outcome(**kw: Any) -> FlightOutcome:
-            return FlightOutcome(
+            return FlightOutcome(verdict=verdict, 
                 flight_id=rec.flight_id, input_path=str(path), status="ok", warnings=unique_warnings(rec.warnings),
                 timings=dict(rec.timings), command_line=command_line, results=tuple(results),
                 segments=tuple(segments), compat=compat, flight=flight, last_stage=stop_after,
@@ -356,7 +375,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=load_truth(path),
                                            jobs=jobs)
             jobs = None
-            rec.warnings.extend(written.warnings)
+            rec.add(written.warnings)
             rec.timings["report"] = written.seconds
             rec.timings["total"] = time.perf_counter() - t_all
             final = outcome(out_dir=str(folder))
@@ -464,7 +483,7 @@ def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Se
     if len(fit_on) < len(usable):
         rec.note("compat", f"fitted on the {len(fit_on)} best of {len(usable)} usable maneuvers (compat.max_segments)")
     compat = reconstruct(flight, aircraft, settings.compat, segments=merge_ranges(fit_on))
-    rec.warnings.extend(_prefixed("compat", w) for w in compat.warnings)
+    rec.add(_prefixed("compat", w) for w in compat.warnings)
     implausible = implausible_corrections(compat)
     if implausible:
         rec.note("compat", f"corrections not applied: {', '.join(implausible)} outside "

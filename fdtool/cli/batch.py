@@ -14,7 +14,7 @@ from pathlib import Path
 import click
 
 from .options import (aircraft_option, build_settings, command_line, json_option, method_option, out_option,
-                      overwrite_option, quiet_option, set_option, settings_option)
+                      no_figures_option, overwrite_option, quiet_option, set_option, settings_option)
 
 
 @click.command("batch")
@@ -33,17 +33,18 @@ from .options import (aircraft_option, build_settings, command_line, json_option
               help="Time limit per flight: a flight still running after it is stopped and fails (local executor).")
 @click.option("--no-resume", "no_resume", is_flag=True, help="Redo flights whose results are up to date.")
 @overwrite_option
+@no_figures_option
 @json_option
 @quiet_option
 def batch_cmd(inputs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
               sets: tuple[str, ...], jobs: int, executor: str, scheduler: str | None, timeout_s: float | None,
-              no_resume: bool, overwrite: bool, as_json: bool, quiet: bool) -> None:
+              no_resume: bool, overwrite: bool, no_figures: bool, as_json: bool, quiet: bool) -> None:
     """Identify INPUTS (log files) one isolated job each; skip flights already done with the same settings."""
     from ..batch import run_batch
     from ..report.tables import dumps_json
     from .progress import install
 
-    settings = build_settings(settings_file, method, sets=sets)
+    settings = build_settings(settings_file, method, sets=sets, report__figures=False if no_figures else None)
     install(quiet=quiet or as_json)
     res = run_batch(list(inputs), aircraft, settings, out, jobs=jobs, executor=executor, scheduler=scheduler,
                     timeout_s=timeout_s, resume=not no_resume, overwrite=overwrite or no_resume, campaign=True,

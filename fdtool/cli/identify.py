@@ -15,8 +15,10 @@ from typing import Any
 import click
 
 from ..errors import ConfigError
-from .options import (aircraft_option, build_settings, command_line, json_option, method_option, out_option,
-                      overwrite_option, quiet_option, segment_option, set_option, settings_option)
+from ..outcome import flight_id_of
+from .options import (aircraft_option, build_settings, check_log, check_outputs, command_line, json_option,
+                      method_option, no_figures_option, out_option, overwrite_option, quiet_option, segment_option,
+                      set_option, settings_option, verdict_lines)
 
 
 def echo_err(msg: str, quiet: bool = False) -> None:
@@ -28,7 +30,7 @@ def flight_summary(o: Any) -> str:
     """A few lines per flight for the console: status, where, the estimates."""
     if o.status == "failed":
         return f"{o.flight_id}: FAILED in {o.stage}: {o.error}"
-    lines = [f"{o.flight_id}: {o.status}, {len(o.warnings)} warning(s) -> {Path(o.out_dir) / 'report.html'}"]
+    lines = [f"{o.flight_id}: {o.verdict_name}, {len(o.warnings)} warning(s) -> {Path(o.out_dir) / 'report.html'}"]
     try:
         t = o.table()
     except Exception:  # the summary is a courtesy; the files are the result
@@ -37,6 +39,15 @@ def flight_summary(o: Any) -> str:
         lines.append(f"  {rec['model']:<6} {rec['method']:<3} {rec['parameter']:<14} {rec['value']:>11.5g} "
                      f"± {rec['stderr']:.3g}  [{rec['ci_low']:.5g}, {rec['ci_high']:.5g}] {rec.get('unit', '') or ''}")
     return "\n".join(lines)
+
+
+def _derivatives(o: Any) -> list[dict[str, Any]]:
+    """The flight's derivative table (``derivatives.csv``) as records, for ``--json``."""
+    if o.status == "failed":
+        return []
+    from ..report.tables import jsonable
+
+    return jsonable(o.table().to_dict(orient="records"))
 
 
 @click.command("identify")
@@ -49,34 +60,42 @@ def flight_summary(o: Any) -> str:
 @set_option
 @click.option("--jobs", type=int, default=1, show_default=True, help="Flights in parallel (0 = one per CPU).")
 @overwrite_option
+@no_figures_option
 @json_option
 @quiet_option
 def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
                  segment: tuple[tuple[float, float], ...], sets: tuple[str, ...], jobs: int, overwrite: bool,
-                 as_json: bool, quiet: bool) -> None:
+                 no_figures: bool, as_json: bool, quiet: bool) -> None:
     """Identify the derivatives of one or more flights and write tables, figures and report.html."""
     from ..aircraft import load_aircraft
     from ..batch import run_batch
     from ..report.tables import dumps_json
     from .progress import install
 
-    settings = build_settings(settings_file, method, segment, sets)
+    settings = build_settings(settings_file, method, segment, sets,
+                              report__figures=False if no_figures else None)
     ac = load_aircraft(aircraft)
     if jobs < 0:
         raise ConfigError(f"--jobs {jobs}: must be 0 (one per CPU) or positive")
+    # every log and results folder is checked before any flight is read: a typo in the last of ten
+    # logs must not cost the nine analyses before it
+    for log in logs:
+        check_log(str(log))
+    check_outputs([Path(out) / flight_id_of(log) for log in logs], overwrite)
     install(quiet=quiet or as_json)
     batch = run_batch(list(logs), ac, settings, out, jobs=jobs, resume=False, overwrite=overwrite, campaign=False,
                       command_line=command_line("identify", logs))
     if as_json:
-        click.echo(dumps_json({"exit_code": batch.exit_code, "flights": [o.to_dict() for o in batch.outcomes]}),
+        click.echo(dumps_json({"exit_code": batch.exit_code,
+                               "flights": [{**o.to_dict(), "derivatives": _derivatives(o)} for o in batch.outcomes]}),
                    nl=False)
     else:
+        # the warnings were shown as they occurred (fdtool.cli.progress); each error once, here
         for o in batch.outcomes:
-            for w in o.warnings:
-                click.echo(f"fdtool: warning: {o.flight_id}: {w}", err=True)
             if o.status == "failed":
                 click.echo(f"fdtool: error: {flight_summary(o)}", err=True)
             else:
                 click.echo(flight_summary(o))
+                click.echo(verdict_lines(o))
         echo_err(f"{batch.n_ok} flight(s) identified, {batch.n_failed} failed", quiet)
     sys.exit(batch.exit_code)

@@ -12,8 +12,8 @@ from typing import Sequence
 import click
 
 from ..vocabulary import Segment
-from .options import (aircraft_option, build_settings, out_option, overwrite_option, rate_option, run_stage,
-                      segment_option, set_option, settings_option)
+from .options import (aircraft_option, build_settings, no_figures_option, out_option, overwrite_option,
+                      rate_option, run_stage, segment_option, set_option, settings_option)
 
 
 def segments_table(segments: Sequence[Segment]) -> str:
@@ -36,12 +36,15 @@ def segments_table(segments: Sequence[Segment]) -> str:
 @rate_option
 @settings_option
 @set_option
+@no_figures_option
 @overwrite_option
 @click.pass_context
 def maneuvers_cmd(ctx: click.Context, log: str, aircraft: str, out: str, segment: tuple[tuple[float, float], ...],
-                  rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...], overwrite: bool) -> None:
+                  rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...], no_figures: bool,
+                  overwrite: bool) -> None:
     """Find the maneuvers of a flight log and rate them (good / usable / poor)."""
-    settings = build_settings(settings_file, segments=segment, sets=sets, resample__rate_hz=rate_hz)
+    settings = build_settings(settings_file, segments=segment, sets=sets, resample__rate_hz=rate_hz,
+                              report__figures=False if no_figures else None)
     o = run_stage(ctx, log, aircraft, out, settings, overwrite, "maneuvers")
     s = o.summary
     click.echo(f"{o.flight_id}: {len(o.segments)} maneuver(s) in {s['duration_s']:.1f} s at {s['rate_hz']:.4g} Hz")

@@ -191,6 +191,7 @@ def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: A
     from ..pipeline import error_of, process_flight
 
     check_log(log)
+    check_outputs([out], overwrite)
     o = process_flight(log, aircraft, settings, overwrite=overwrite,
                        command_line=command_line(ctx.info_name or stop_after, [log]), stop_after=stop_after,
                        dest=out)
@@ -201,9 +202,26 @@ def run_stage(ctx: click.Context, log: str, aircraft: str, out: str, settings: A
             raise InputError(o.error)
         click.echo(f"fdtool: error: {o.flight_id}: FAILED in {o.stage}: {o.error}", err=True)
         ctx.exit(1)
-    for w in o.warnings:
-        click.echo(f"fdtool: warning: {o.flight_id}: {w}", err=True)
+    # the warnings were shown as they occurred (fdtool.cli.progress); the verdict closes the run
+    click.echo(verdict_lines(o), err=True)
     return o
+
+
+def verdict_lines(o: Any) -> str:
+    """The flight's verdict, what each axis gave and the errors and cautions behind it, for the console."""
+    v = o.verdict
+    if v is None:
+        return f"{o.flight_id}: {o.status}"
+    n = v.counts()
+    lines = [f"{o.flight_id}: {v.verdict.upper()} ({n['error']} error(s), {n['caution']} caution(s), "
+             f"{n['note']} note(s))"]
+    lines += [f"  {axis}: {text}" for axis, text in v.axes.items()]
+    if v.models:
+        lines.append("  models: " + ", ".join(f"{k} {m}" for k, m in v.models.items()))
+    for f in v.findings:
+        if f.severity != "note":
+            lines.append(f"  {f.severity}: {f.scope}: {f.message}" + (f" -> {f.remedy}" if f.remedy else ""))
+    return "\n".join(lines)
 
 
 #: most samples per channel a command may be asked to generate (``simulate``, ``design-input``):
@@ -251,6 +269,28 @@ def check_log(path: str) -> str:
     except ReaderError as e:
         raise InputError(str(e)) from None
     return path
+
+
+def check_outputs(folders: Sequence[str | Any], overwrite: bool) -> None:
+    """Refuse, before any work, results folders that exist (unless ``overwrite``) or whose parent
+    cannot be written (:class:`InputError`, naming the folder)."""
+    import os
+    from pathlib import Path
+
+    from ..atomic import check_writable
+    from ..errors import OutputError
+
+    for f in folders:
+        p = Path(f)
+        if os.path.lexists(p) and not overwrite:
+            raise InputError(f"{p} exists; use --overwrite to replace it")
+        parent = p.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent  # the folders to be made: the first one that exists must be writable
+        try:
+            check_writable(parent)
+        except (OutputError, OSError) as e:
+            raise InputError(str(e)) from None
 
 
 class InputError(click.ClickException):
