@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import click
 
@@ -39,6 +39,26 @@ def flight_summary(o: Any) -> str:
         lines.append(f"  {rec['model']:<6} {rec['method']:<3} {rec['parameter']:<14} {rec['value']:>11.5g} "
                      f"± {rec['stderr']:.3g}  [{rec['ci_low']:.5g}, {rec['ci_high']:.5g}] {rec.get('unit', '') or ''}")
     return "\n".join(lines)
+
+
+def _refused(logs: Sequence[Path], out: str, overwrite: bool) -> list[Any]:
+    """Failed outcomes of the logs that cannot be read or whose results folder exists (or cannot be
+    written), found before any flight is analysed (stage ``input`` or ``output``)."""
+    from ..outcome import FlightOutcome
+
+    refused = []
+    for log in logs:
+        stage, kind = "input", "ReaderError"
+        try:
+            check_log(str(log))
+            stage, kind = "output", "OutputExistsError"
+            check_outputs([Path(out) / flight_id_of(log)], overwrite)
+        except click.ClickException as e:
+            if stage == "output" and "exist" not in e.message:
+                kind = "OutputError"
+            refused.append(FlightOutcome(flight_id=flight_id_of(log), input_path=str(log), status="failed",
+                                         error=e.message, error_type=kind, stage=stage))
+    return refused
 
 
 def _derivatives(o: Any) -> list[dict[str, Any]]:
@@ -79,9 +99,14 @@ def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file:
         raise ConfigError(f"--jobs {jobs}: must be 0 (one per CPU) or positive")
     # every log and results folder is checked before any flight is read: a typo in the last of ten
     # logs must not cost the nine analyses before it
-    for log in logs:
-        check_log(str(log))
-    check_outputs([Path(out) / flight_id_of(log) for log in logs], overwrite)
+    refused = _refused(logs, out, overwrite)
+    if refused:
+        if as_json:
+            click.echo(dumps_json({"exit_code": 2, "flights": [o.to_dict() for o in refused]}), nl=False)
+        else:
+            for o in refused:
+                click.echo(f"fdtool: error: {o.error}", err=True)
+        sys.exit(2)
     install(quiet=quiet or as_json)
     batch = run_batch(list(logs), ac, settings, out, jobs=jobs, resume=False, overwrite=overwrite, campaign=False,
                       command_line=command_line("identify", logs))

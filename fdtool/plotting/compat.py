@@ -13,6 +13,21 @@ from ..channels import CANONICAL
 _DISPLAY = {"rad": (180.0 / np.pi, "deg"), "m/s": (1.0, "m/s"), "m": (1.0, "m")}
 
 
+def with_gaps(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``t`` and ``y`` with a NaN inserted wherever the time steps by more than 1.5 sample intervals,
+    so that a line breaks between the maneuvers instead of joining them across the gap."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.size < 3:
+        return t, y
+    d = np.diff(t)
+    step = float(np.median(d))
+    cut = np.flatnonzero(d > 1.5 * step) + 1
+    if not cut.size:
+        return t, y
+    return np.insert(t, cut, np.nan), np.insert(y, cut, np.nan)
+
+
 def _axes(n: int, ax: Any, title: str) -> tuple[Figure, list[Any]]:
     if ax is None:
         fig, axs = plt.subplots(n, 1, sharex=True, figsize=(8.0, 1.6 * n + 0.8), squeeze=False)
@@ -60,7 +75,7 @@ def plot_compat(result: Any, ax: Sequence[Any] | Any = None) -> Figure:
 
     def draw(a: Any, c: str, t: np.ndarray, f: float, u: str) -> None:
         a.plot(t, result.measured[c] * f, ".", ms=1.5, color="0.55", label="measured")
-        a.plot(t, result.reconstructed[c] * f, "-", lw=1.0, color="C0", label="reconstructed")
+        a.plot(*with_gaps(t, result.reconstructed[c] * f), "-", lw=1.0, color="C0", label="reconstructed")
 
     fig, axs = _per_output(result, ax, "data compatibility", draw)
     axs[0].legend(loc="upper right", fontsize="small")
@@ -87,7 +102,7 @@ def plot_compat_residuals(result: Any, ax: Sequence[Any] | Any = None) -> Figure
         e = result.measured[c] - result.reconstructed[c]
         if c == "psi":
             e = (e + np.pi) % (2 * np.pi) - np.pi
-        a.plot(t, e * f, "-", lw=0.7, color="C3")
+        a.plot(*with_gaps(t, e * f), "-", lw=0.7, color="C3")
         a.axhline(0.0, color="0.3", lw=0.6)
         rms = result.residuals[c]["rms"] * f
         a.text(0.01, 0.9, f"rms {rms:.3g} {u}", transform=a.transAxes, fontsize="small", va="top")

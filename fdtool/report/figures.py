@@ -45,7 +45,8 @@ class ReportFigure:
     png : bytes
         The image.
     section : str
-        Report section it belongs to (``maneuvers``, ``compat``, ``derivatives``, ``history``).
+        Report section it belongs to (``maneuvers``, ``compat``, or ``model:<name>``: the section of one
+        model, whose table, residuals and histories are shown together).
     """
 
     name: str
@@ -205,6 +206,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
     """
     from ..plotting.estimation import plot_estimates, plot_fit
     from ..plotting.frequency import plot_estimate_history, plot_fd_fit
+    from ..plotting.residuals import plot_residual_whiteness
     from .truth import comparable_truth
 
     specs: list[tuple[str, str, str, str]] = []
@@ -231,7 +233,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
             "Each derivative with its confidence interval (thick: the standard error the tables use; thin: "
             "the conventional one); per-maneuver biases are in the tables only."
             + (" Dashed: simulation truth." if has_truth else ""),
-            "derivatives", lambda rs=rs: plot_estimates(rs, truth=truth_d or None))
+            f"model:{model}", lambda rs=rs: plot_estimates(rs, truth=truth_d or None))
         for r in rs:
             if r.measured is None or r.modelled is None:
                 continue
@@ -239,12 +241,19 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
                 add(f"fit_{model}_{r.method}.png", f"{model} (fd): magnitude and phase of the transforms",
                     "Measured and modelled finite Fourier transforms at the analysis frequencies, per maneuver "
                     "(on long flights the worst-fitted maneuvers).",
-                    "derivatives", lambda r=r: plot_fd_fit(r))
+                    f"model:{model}", lambda r=r: plot_fd_fit(r))
             else:
                 add(f"fit_{model}_{r.method}.png", f"{model} ({r.method}): measured versus modelled, residuals",
                     "Measured output and the model's prediction over the maneuvers used, joined end to end "
                     "(on long flights the worst-fitted maneuvers); residuals below.",
-                    "derivatives", lambda r=r: plot_fit(r))
+                    f"model:{model}", lambda r=r: plot_fit(r))
+                add(f"residuals_{model}_{r.method}.png", f"{model} ({r.method}): residuals per maneuver and "
+                    "their autocorrelation",
+                    "Top: measured minus modelled output of each maneuver (on long flights the worst-fitted). "
+                    "Bottom: the residuals' autocorrelation with the ±1.96/√N bounds of white noise (grey); "
+                    "lags in the shaded band are those the whiteness rule tests. Autocorrelation outside the "
+                    "bounds there is structure the model does not explain.",
+                    f"model:{model}", lambda r=r: plot_residual_whiteness(r))
     for r in outcome.results:
         if history is None or not r.has_history:
             continue
@@ -254,7 +263,7 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
             "Estimates of the recursive Fourier transform as data accumulate, from the first maneuver of the "
             "fit over the maneuvers and what lies between (the time axis shows the span), with ±σ bands "
             "(dashed: truth where known); they should settle on the batch estimate.",
-            "history", draw, wait=True)
+            f"model:{r.model}", draw, wait=True)
     render = functools.partial(_render, dpi=dpi)
     now = [i for i, w in enumerate(waits) if not w]
     later = [i for i, w in enumerate(waits) if w]

@@ -87,29 +87,64 @@ def derivative_rows(results: Sequence[Any], truth: Mapping[str, float] | None = 
     return rows
 
 
+def _model_sections(outcome: Any, aircraft: Any, reference: Mapping[str, float], ref_kind: str,
+                    figures: Sequence[Any]) -> list[dict[str, Any]]:
+    """One section per model: each method's table, fit, correlations, whiteness, findings; the
+    agreement table, dimensional derivatives and the model's own figures."""
+    from .evidence import (FIT_LABELS, agreement_rows, correlation_matrix, derivative_evidence, dimensional_rows,
+                           flight_condition, whiteness_evidence)
+
+    verdict = outcome.verdict
+    results = list(outcome.results)
+    cond = flight_condition(outcome.summary or {}, aircraft)
+    sections: list[dict[str, Any]] = []
+    for model in dict.fromkeys(r.model for r in results):
+        rs = [r for r in results if r.model == model]
+        methods = []
+        for r in rs:
+            key = f"{r.model} ({r.method})"
+            all_rows = derivative_evidence(r, reference)
+            biases = [row for row in all_rows if row["bias"]]
+            fit = {k: r.fit.get(k) for k in ("r2", "s", "pse", "condition_number", "n", "dof") if k in r.fit}
+            methods.append({
+                "method": r.method, "key": key, "cov_type": r.table.cov_type, "confidence": r.table.confidence,
+                "dof": r.table.dof, "output_unit": r.output_unit,
+                "verdict": (verdict.models.get(key, "") if verdict is not None else ""),
+                "findings": [f.to_dict() for f in (verdict.of(key) if verdict is not None else [])],
+                "fit": [{"key": k, "label": FIT_LABELS.get(k, k) + (f" [{r.output_unit}]" if k == "s" and
+                                                                     r.output_unit else ""), "value": v}
+                        for k, v in fit.items()],
+                "rows": [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)],
+                "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
+                "correlation": correlation_matrix(r),
+                "whiteness": whiteness_evidence(r),
+            })
+        agreement = next((agreement_rows(r) for r in rs if r.agreement), [])
+        sections.append({
+            "model": model, "anchor": f"model-{model}", "methods": methods, "agreement": agreement,
+            "agreement_with": " / ".join(m["method"] for m in methods),
+            "dimensional": dimensional_rows(results, model, cond, aircraft),
+            "figures": [f for f in figures if f.section == f"model:{model}"],
+        })
+    return sections
+
+
 def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: Sequence[Any],
                           truth: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Everything ``report.html`` shows, as plain values."""
+    from ..verdict import poor_reason
+    from .evidence import CONDITION_LABELS, flight_condition, mode_rows, reference_values
     from .tables import jsonable, maneuvers_frame
-
     from .truth import comparable_truth
 
     results = list(outcome.results)
-    truth_d = comparable_truth(truth, (n for r in results for n in r.table.names), getattr(aircraft, "chord_m", None))
-    models: list[dict[str, Any]] = []
-    for r in results:
-        all_rows = derivative_rows([r], truth_d)
-        biases = [row for row in all_rows if row["bias"]]
-        rows = [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)]
-        models.append({
-            "model": r.model, "method": r.method, "cov_type": r.table.cov_type,
-            "confidence": r.table.confidence, "dof": r.table.dof,
-            "fit": {k: r.fit.get(k) for k in ("r2", "s", "pse", "condition_number", "n", "dof") if k in r.fit},
-            "warnings": list(r.warnings),
-            "rows": rows,
-            "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
-        })
+    truth_d = comparable_truth(truth, (n for r in results for n in r.table.names), getattr(aircraft, "chord_m", None),
+                               body=True)
+    reference, ref_kind = reference_values(truth_d, aircraft)
+    models = _model_sections(outcome, aircraft, reference, ref_kind, figures)
     man = maneuvers_frame(outcome.segments).to_dict(orient="records")
+    for m, seg in zip(man, outcome.segments):
+        m["reason"], m["remedy"] = poor_reason(seg, settings) if getattr(seg, "rating", "") == "poor" else ("", "")
     compat_rows: list[dict[str, Any]] = []
     compat_skipped: list[str] = []
     compat_resid: list[dict[str, Any]] = []
@@ -127,14 +162,19 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
                 if isinstance(v, Mapping):
                     compat_resid.append({"output": k, **{kk: v.get(kk) for kk in ("rms", "mean", "std")}})
     flight = outcome.flight
-    history = [s.to_dict() for s in flight.history] if flight is not None else []
+    history = [{"name": h.name, "fdtool_version": h.fdtool_version,
+                "params": [(k, _readable(v)) for k, v in (h.params or {}).items()]}
+               for h in flight.history] if flight is not None else []
     s = outcome.summary or {}
-    n_poor = sum(1 for m in models for row in m["rows"] if row["poor"])
-    covered = [row["covered"] for m in models for row in m["rows"] if row["covered"] is not None]
+    rows = [row for m in models for meth in m["methods"] for row in meth["rows"]]
+    covered = [row["covered"] for row in rows if row["covered"] is not None]
+    verdict = outcome.verdict.to_dict() if outcome.verdict is not None else None
+    out = outcome.to_dict()
     return {
         "title": f"Flight identification report — {outcome.flight_id}",
-        "outcome": outcome.to_dict(),
+        "outcome": out,
         "flight_id": outcome.flight_id,
+        "verdict": verdict,
         "aircraft": {
             "name": aircraft.name, "source": aircraft.source, "path": aircraft.path,
             "S": aircraft.wing_area_m2, "b": aircraft.span_m, "c": aircraft.chord_m, "m": aircraft.mass_kg,
@@ -142,10 +182,13 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
             "controls": dict(aircraft.controls),
         },
         "summary": s,
-        "condition": s.get("condition", {}),
+        "condition": [(CONDITION_LABELS.get(k, k), v) for k, v in s.get("condition", {}).items()],
         "start_time": _start_time(s.get("start_time_ns")),
-        "settings": settings.to_dict(),
+        "settings": [(sec, [(k, _readable(v)) for k, v in vals.items()]) for sec, vals in settings.to_dict().items()],
+        "compat_apply": bool(settings.compat.apply),
+        "maneuver_settings": settings.maneuvers,
         "models": models,
+        "modes": mode_rows(results, reference, ref_kind, flight_condition(s, aircraft), aircraft),
         "maneuvers": man,
         "compat_rows": compat_rows,
         "compat_skipped": compat_skipped,
@@ -154,18 +197,39 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
         "warnings": list(outcome.warnings),
         "figures": figures_by_section(figures),
         "history": history,
-        "has_truth": bool(truth_d),
-        "n_parameters": sum(1 for m in models for row in m["rows"] if not row["bias"]),
-        "n_poor": n_poor,
+        "reference_kind": ref_kind,
+        "has_truth": ref_kind == "truth",
+        "n_parameters": sum(1 for row in rows if not row["bias"]),
+        "n_poor": sum(1 for row in rows if row["poor"]),
         "n_covered": sum(bool(c) for c in covered),
         "n_truth": len(covered),
+        "timings": [(k, v) for k, v in out["timings_s"].items()],
         "fdtool_version": __version__,
     }
 
 
+def _readable(v: Any) -> str:
+    """A setting or processing parameter as an engineer reads it: lists joined, floats short, no dict braces."""
+    if isinstance(v, Mapping):
+        return "; ".join(f"{k} = {_readable(x)}" for k, x in v.items()) or "—"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_readable(x) for x in v) if v else "—"
+    if isinstance(v, float):
+        return fmt_num(v, 6)
+    if v is None or v == "":
+        return "—"
+    return str(v)
+
+
 def figures_by_section(figures: Sequence[Any]) -> dict[str, list[Any]]:
-    """The report's figures grouped by the section they belong to (the context's ``figures``)."""
-    return {sec: [f for f in figures if f.section == sec] for sec in ("maneuvers", "compat", "derivatives", "history")}
+    """The report's figures grouped by the section they belong to (the context's ``figures``): ``maneuvers``,
+    ``compat`` and, by model name, those of each model (``models``)."""
+    out: dict[str, Any] = {sec: [f for f in figures if f.section == sec] for sec in ("maneuvers", "compat")}
+    out["models"] = {}
+    for f in figures:
+        if f.section.startswith("model:"):
+            out["models"].setdefault(f.section[len("model:"):], []).append(f)
+    return out
 
 
 def render_flight_report(context: Mapping[str, Any]) -> str:

@@ -11,7 +11,7 @@ _ALPHADOT_COEFS = ("CX", "CZ", "CL", "CD", "Cm")
 
 
 def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
-                     chord_m: float | None = None) -> dict[str, float]:
+                     chord_m: float | None = None, body: bool = False) -> dict[str, float]:
     """Truth derivatives to set beside the estimates of ``results``.
 
     Parameters
@@ -35,13 +35,18 @@ def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
         estimates C_α̇ folded into its other derivatives: α̇ = Z_α α + Z_q q + Z_δ δ + …
         (the truth's ``dimensional`` Z row, 1/s), so C_x gains C_α̇ (c̄/2V) Z_x for each
         fitted regressor x and C_q gains C_α̇ Z_q (q̂ is q c̄/2V).  Without ``chord_m`` or
-        the Z row, only C_q + C_α̇ (α̇ ≈ q, the short-period approximation).  Empty for a
+        the Z row, only C_q + C_α̇ (α̇ ≈ q, the short-period approximation).  With ``body``, the
+        truth file's ``derivatives_body`` (CX, CZ: the simulator linearised at trim, small
+        perturbations) are added, folded the same way: the report shows them, marked as a
+        small-perturbation reference; the accuracy tests leave them out.  Empty for a
         flight with a failure: its derivatives change at the failure time and one truth
         does not apply.
     """
     if not truth or truth.get("failures"):
         return {}
     d = {k: float(v) for k, v in (truth.get("derivatives") or {}).items()}
+    if body:
+        d.update({k: float(v) for k, v in (truth.get("derivatives_body") or {}).items()})
     fitted = set(fitted)
     dim = truth.get("dimensional") or {}
     v = (truth.get("flight_condition") or {}).get("V_mps")
