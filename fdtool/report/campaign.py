@@ -14,10 +14,11 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import atomic_write_bytes, atomic_write_text
+from ..estimation.results import is_bias_parameter
 from .tables import dumps_json
 
 SUMMARY_COLUMNS = (
-    "flight_id", "status", "model", "method", "parameter", "value", "stderr", "stderr_conventional",
+    "flight_id", "status", "verdict", "model_verdict", "model", "method", "parameter", "value", "stderr", "stderr_conventional",
     "ci_low", "ci_high", "confidence", "unit", "V_mps", "alpha_deg", "altitude_m", "mach",
     "settings_hash", "input_sha256", "input_path", "error",
 )
@@ -28,7 +29,9 @@ def summary_frame(outcomes: list[Any]) -> pd.DataFrame:
     rows: list[dict[str, Any]] = []
     for o in outcomes:
         cond = (o.summary or {}).get("condition", {})
-        base = {"flight_id": o.flight_id, "status": o.status, "settings_hash": o.settings_hash,
+        v = o.verdict
+        base = {"flight_id": o.flight_id, "status": o.status, "verdict": o.verdict_name,
+                "settings_hash": o.settings_hash,
                 "input_sha256": o.input_sha256, "input_path": o.input_path, "error": o.error,
                 **{k: cond.get(k, np.nan) for k in ("V_mps", "alpha_deg", "altitude_m", "mach")}}
         csv = Path(o.out_dir) / "derivatives.csv" if o.out_dir else None
@@ -37,9 +40,10 @@ def summary_frame(outcomes: list[Any]) -> pd.DataFrame:
             continue
         d = pd.read_csv(csv)
         for rec in d.to_dict(orient="records"):
-            rows.append({**base, **{k: rec.get(k) for k in ("model", "method", "parameter", "value", "stderr",
-                                                             "stderr_conventional", "ci_low", "ci_high",
-                                                             "confidence", "unit")}})
+            mv = v.models.get(f"{rec.get('model')} ({rec.get('method')})", "") if v is not None else ""
+            rows.append({**base, "model_verdict": mv,
+                         **{k: rec.get(k) for k in ("model", "method", "parameter", "value", "stderr",
+                                                    "stderr_conventional", "ci_low", "ci_high", "confidence", "unit")}})
     return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
 
 
@@ -75,9 +79,13 @@ def write_campaign(batch: Any, settings: Any = None, aircraft: Any = None) -> tu
         "flights": [o.to_dict() for o in batch.outcomes],
     }))
     ok = df[df["status"] != "failed"].dropna(subset=["parameter"])
+    # a per-maneuver bias (CZ_0_s3) belongs to one maneuver of one flight: across flights it is not
+    # the same quantity, so it is neither plotted nor summarised; a model's bias (CZ_0) is summarised
+    ok = ok[~ok["parameter"].astype(str).str.contains(r"_0_s\d+$", regex=True)]
     cond = _condition_column(ok) if len(ok) else None
     figures: list[ReportFigure] = []
-    for (model, param), g in ok.groupby(["model", "parameter"], sort=True):
+    plotted = ok[~ok["parameter"].astype(str).map(is_bias_parameter)]
+    for (model, param), g in plotted.groupby(["model", "parameter"], sort=True):
         fig = plot_campaign(g.to_dict(orient="records"), f"{param} ({model})", condition=cond)
         name = _safe(f"{model}_{param}.png")
         png = _png(fig, getattr(getattr(settings, "report", None), "dpi", 100))
@@ -86,7 +94,9 @@ def write_campaign(batch: Any, settings: Any = None, aircraft: Any = None) -> tu
     flights = []
     for o in batch.outcomes:
         rel = f"{o.flight_id}/report.html" if o.out_dir and (Path(o.out_dir) / "report.html").exists() else ""
-        flights.append({"flight_id": o.flight_id, "status": o.status, "error": o.error, "link": rel,
+        n = o.verdict.counts() if o.verdict is not None else {}
+        flights.append({"flight_id": o.flight_id, "status": o.status, "verdict": o.verdict_name, "error": o.error,
+                        "link": rel, "errors": n.get("error", 0), "cautions": n.get("caution", 0),
                         "input_path": o.input_path, "warnings": len(o.warnings),
                         "condition": (o.summary or {}).get("condition", {})})
     spread = []
@@ -101,6 +111,7 @@ def write_campaign(batch: Any, settings: Any = None, aircraft: Any = None) -> tu
         "fdtool_version": __version__,
         "flights": flights,
         "n_ok": sum(o.status == "ok" for o in batch.outcomes),
+        "verdicts": {k: sum(o.verdict_name == k for o in batch.outcomes) for k in ("accepted", "review", "rejected")},
         "n_skipped": sum(o.status == "skipped" for o in batch.outcomes),
         "n_failed": sum(o.status == "failed" for o in batch.outcomes),
         "condition": cond or "flight",

@@ -116,6 +116,7 @@ def _model_sections(outcome: Any, aircraft: Any, reference: Mapping[str, float],
                         for k, v in fit.items()],
                 "rows": [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)],
                 "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
+                "warnings": list(r.warnings),
                 "correlation": correlation_matrix(r),
                 "whiteness": whiteness_evidence(r),
             })

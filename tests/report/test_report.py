@@ -144,6 +144,46 @@ def test_report_renders_in_headless_chromium(tmp_path: Path):
     assert shot.exists() and shot.read_bytes().startswith(b"\x89PNG")
 
 
+def _ink(png: Path, rows: slice) -> float:
+    """Fraction of the pixels of a screenshot's rows that are not the page background."""
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)[rows, :, :3]
+    background = img[-1, -1]  # a corner: the page colour
+    return float(np.mean(np.any(np.abs(img - background) > 0.08, axis=-1)))
+
+
+@pytest.mark.skipif(not (shutil.which("chromium") or Path("/usr/bin/chromium").exists()),
+                    reason="chromium not installed")
+def test_headless_chromium_renders_the_contents_and_first_table(tmp_path: Path):
+    """The report opened in headless Chromium: its top region (title, contents, the verdict and the
+    first table) is drawn, and a blank page of the same size is not (the check can fail)."""
+    import dataclasses
+
+    from fdtool.verdict import judge
+
+    o = _outcome([ols_result(), ols_result(method="fd", seed=1)])
+    segs = [__import__("fdtool.vocabulary", fromlist=["Segment"]).Segment.from_dict(s) for s in o.segments]
+    o = dataclasses.replace(o, segments=tuple(segs),
+                            verdict=judge(o.flight, _aircraft(), segs, segs[:1], o.results, o.warnings, Settings()))
+    write_flight_outputs(o, tmp_path, Settings.from_dict({"report": {"dpi": 40}}), _aircraft())
+    html = (tmp_path / "report.html").read_text()
+    assert 'id="contents"' in html and 'href="#model-Cm"' in html and 'id="model-Cm"' in html
+    (tmp_path / "blank.html").write_text("<!DOCTYPE html><html><body></body></html>")
+    exe = shutil.which("chromium") or "/usr/bin/chromium"
+    shots = {}
+    for name in ("report", "blank"):
+        shots[name] = tmp_path / f"{name}.png"
+        p = subprocess.run([exe, "--headless", "--disable-gpu", "--no-sandbox", "--hide-scrollbars",
+                            f"--screenshot={shots[name]}", "--window-size=1200,1400",
+                            (tmp_path / f"{name}.html").as_uri()], capture_output=True, text=True, timeout=120)
+        assert p.returncode == 0, p.stderr[-2000:]
+    # header and contents (top 600 px), then the verdict boxes and the first (per-axis) table
+    for rows in (slice(0, 150), slice(150, 600), slice(600, 1100)):
+        assert _ink(shots["report"], rows) > 0.02, rows
+        assert _ink(shots["blank"], rows) == 0.0
+
+
 def test_many_per_maneuver_biases_are_summarised_for_people_and_kept_in_the_csv(tmp_path: Path):
     """A long flight fits one bias per maneuver: the tables for people fold them into one line (and a
     collapsed block in the HTML), the CSV keeps every one, and a near-zero bias is not 'poorly determined'."""
@@ -158,7 +198,7 @@ def test_many_per_maneuver_biases_are_summarised_for_people_and_kept_in_the_csv(
     assert f"Per-maneuver biases Cm_0_s1 … Cm_0_s{k}: {k} values" in md
     assert set(names) <= set(pd.read_csv(__import__("io").StringIO(derivatives_csv([r])))["parameter"])
     ctx = flight_report_context(_outcome([r]), Settings(), _aircraft(), [])
-    m = ctx["models"][0]
+    m = ctx["models"][0]["methods"][0]
     assert [row["parameter"] for row in m["rows"]] == ["Cm_alpha", "Cm_q", "Cm_de"]
     assert len(m["biases"]) == k and ctx["n_parameters"] == 3
     assert not any(row["poor"] for row in m["biases"])
