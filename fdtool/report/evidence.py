@@ -104,7 +104,8 @@ def whiteness_evidence(result: Any) -> dict[str, Any] | None:
     sel = (w.lags_s >= 0.2 - 1e-12) & (w.lags_s <= 1.0 + 1e-12)
     slices = list(result.segment_slices) or [(0, len(t))]
     per = [{"t_start": float(t[a]), "t_end": float(t[b - 1]), "n": int(b - a), "bound": bd,
-            "max_rho": float(np.nanmax(np.abs(rho[sel]))) if sel.any() else float("nan")}
+            "max_rho": float(np.nanmax(np.abs(rho[sel]))) if sel.any() else float("nan"),
+            "outside": float(np.mean(np.abs(rho[sel]) > bd)) if sel.any() else float("nan")}
            for (a, b), rho, bd in zip(slices, w.acf, w.bounds)]
     return {"fraction_outside": w.fraction_outside, "maneuvers": per}
 

@@ -133,7 +133,7 @@ def _model_sections(outcome: Any, aircraft: Any, reference: Mapping[str, float],
 def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: Sequence[Any],
                           truth: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Everything ``report.html`` shows, as plain values."""
-    from ..verdict import poor_reason
+    from ..verdict import NONWHITE_FRACTION, poor_reason
     from .evidence import CONDITION_LABELS, flight_condition, mode_rows, reference_values
     from .tables import jsonable, maneuvers_frame
     from .truth import comparable_truth
@@ -199,6 +199,7 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
         "figures": figures_by_section(figures),
         "history": history,
         "reference_kind": ref_kind,
+        "nonwhite_fraction": NONWHITE_FRACTION,
         "has_truth": ref_kind == "truth",
         "n_parameters": sum(1 for row in rows if not row["bias"]),
         "n_poor": sum(1 for row in rows if row["poor"]),
