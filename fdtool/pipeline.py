@@ -353,8 +353,9 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             for r in results:
                 rec.add(f"{r.model} ({r.method}): {w}" for w in r.warnings)
 
+        truth = load_truth(path)  # a simulated flight's: its recorded departure, the report's truth columns
         verdict = judge(flight, ac, segments, usable, results, unique_warnings(rec.warnings), settings,
-                        estimated=upto >= STAGES.index("estimate"))
+                        estimated=upto >= STAGES.index("estimate"), truth=truth)
         n = verdict.counts()
         log.info("%s: verdict %s (%d error(s), %d caution(s), %d note(s))", rec.flight_id, verdict.verdict,
                  n["error"], n["caution"], n["note"])
@@ -372,7 +373,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         rec.stage = "report"
         log.info("%s: writing %s", rec.flight_id, "report" if stop_after == "report" else "outputs")
         with atomic_directory(folder, overwrite=overwrite, lock=lock) as tmp:
-            written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=load_truth(path),
+            written = write_flight_outputs(outcome(out_dir=str(folder)), tmp, settings, ac, truth=truth,
                                            jobs=jobs)
             jobs = None
             rec.add(written.warnings)

@@ -386,8 +386,37 @@ def model_findings(result: Any, whiteness: Mapping[str, float] | None = None) ->
     return out
 
 
+def truth_findings(truth: Mapping[str, Any] | None, used: Sequence[Any]) -> list[Finding]:
+    """A simulated flight's recorded departure (the truth file's ``departure``): an error when it
+    happened before the last maneuver used ended (the truth no longer holds for those data), a note after."""
+    dep = (truth or {}).get("departure")
+    if not isinstance(dep, Mapping) or not dep:
+        return []
+    t = dep.get("t_s")
+    try:
+        t = float(t)
+    except (TypeError, ValueError):
+        t = float("nan")
+    end = max((float(s.t_end) for s in used), default=float("inf"))
+    def num(k: str) -> str:
+        try:
+            return f"{float(dep[k]):.4g}"
+        except (KeyError, TypeError, ValueError):
+            return "?"
+
+    what = dep.get("message") or (f"{dep.get('channel', '')} = {num('value')} at t = {t:.2f} s; trim {num('trim')}, "
+                                  f"bound {num('bound')}")
+    if not (t >= end):
+        return [Finding("departed", "error", "flight", f"the simulated flight left its flight condition during the "
+                        f"maneuvers used ({what})", "fit the maneuvers before the departure (--segment START:END), "
+                        "or simulate with the autopilot holding trim")]
+    return [Finding("departed", "note", "flight", f"the simulated flight left its flight condition after the last "
+                    f"maneuver used ({what})")]
+
+
 def judge(flight: Any, aircraft: Any, segments: Sequence[Any], used: Sequence[Any], results: Sequence[Any],
-          warnings: Sequence[str], settings: Any = None, estimated: bool = True) -> Verdict:
+          warnings: Sequence[str], settings: Any = None, estimated: bool = True,
+          truth: Mapping[str, Any] | None = None) -> Verdict:
     """The verdict on one analysed flight (every rule of this module).
 
     Parameters
@@ -405,6 +434,8 @@ def judge(flight: Any, aircraft: Any, segments: Sequence[Any], used: Sequence[An
         For the thresholds named in the remedies.
     estimated : bool
         The run went through estimation.
+    truth : mapping, optional
+        A simulated flight's truth file (its ``departure``, :func:`truth_findings`).
 
     Returns
     -------
@@ -412,7 +443,7 @@ def judge(flight: Any, aircraft: Any, segments: Sequence[Any], used: Sequence[An
     """
     from .estimation.diagnostics import residual_whiteness
 
-    found = flight_findings(flight, aircraft, used)
+    found = flight_findings(flight, aircraft, used) + truth_findings(truth, used)
     for w in warnings:
         low = w.lower()
         if any(k in low for k in DEPARTURE_WORDS):
@@ -449,4 +480,4 @@ def judge(flight: Any, aircraft: Any, segments: Sequence[Any], used: Sequence[An
 __all__ = ["DEPARTED_BANK", "DEPARTED_DV", "ENVELOPE_DH", "ENVELOPE_DV", "Finding", "MAX_FLOW_ANGLE", "MAX_RATE",
            "MAX_SPECIFIC_FORCE", "MIN_ALTITUDE", "NONWHITE_FRACTION", "PRIMARY", "REJECT_R2", "SEVERITIES",
            "VERDICTS", "Verdict", "WIDE_REL_STDERR", "axis_findings", "flight_findings", "judge", "model_findings",
-           "model_key", "poor_reason", "worst"]
+           "model_key", "poor_reason", "truth_findings", "worst"]

@@ -188,3 +188,16 @@ def test_sample_flight_verdict(models, expected):
         assert o.verdict.models["CX (ee)"] == "review" and o.verdict.models["Cm (ee)"] == "accepted"
         assert any(f.rule == "non-white-residuals" and f.scope == "CX (ee)" for f in o.verdict.findings)
         assert o.verdict.axes["lateral"].startswith("not identified")
+
+
+def test_simulated_departure_in_the_truth_file():
+    """The simulator records a departure in the truth file: during the maneuvers used it rejects, after
+    them it is a note."""
+    segs = _segments()
+    used = segs
+    early = {"departure": {"channel": "h", "t_s": 30.0, "message": "x: altitude -50 m, below 0 m"}}
+    v = judge(_flight(), _aircraft(), segs, used, _results(), [], Settings(), truth=early)
+    assert v.verdict == "rejected" and any(f.rule == "departed" and "-50 m" in f.message for f in v.findings)
+    late = {"departure": {"channel": "h", "t_s": 55.0}}
+    v = judge(_flight(), _aircraft(), segs, used, _results(), [], Settings(), truth=late)
+    assert v.verdict == "accepted" and any(f.rule == "departed" and f.severity == "note" for f in v.findings)
