@@ -49,8 +49,7 @@ def test_stage_command_refuses_an_existing_folder_first(tmp_path: Path, capsys):
 
 
 def test_identify_json_verdict_derivatives_and_warnings_once(tmp_path: Path, capsys):
-    code = _run(["identify", str(F4), "--aircraft", str(CFG), "--out", str(tmp_path), "--json", "--no-figures",
-                 "--method", "ee"])
+    code = _run(["identify", str(F4), "--aircraft", str(CFG), "--out", str(tmp_path), "--json", "--no-figures"])
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     f = d["flights"][0]
@@ -59,8 +58,8 @@ def test_identify_json_verdict_derivatives_and_warnings_once(tmp_path: Path, cap
     assert set(f["verdict"]["axes"]) == {"longitudinal", "lateral"}
     params = {r["parameter"] for r in f["derivatives"]}
     assert {"Cm_alpha", "Cl_p", "Cn_beta"} <= params and all("ci_low" in r for r in f["derivatives"])
-    # the one warning of this flight, streamed as it occurred, once
-    assert cap.err.count("CX_q is poorly determined") == 1
+    # the one warning of this flight (the fd fit's), streamed as it occurred, once
+    assert len(f["warnings"]) == 1 and cap.err.count("CX_q is poorly determined") == 1
     assert "report" in f["timings_s"] and f["timings_s"]["total"] >= f["timings_s"]["report"]
     assert not (tmp_path / "f4_doublets" / "figures").exists()  # --no-figures
     oc = json.loads((tmp_path / "f4_doublets" / "outcome.json").read_text())
