@@ -268,7 +268,9 @@ def poor_reason(seg: Any, settings: Any = None) -> tuple[str, str]:
     if crit.get("corr_below_threshold") is False:
         thr = setting("corr_threshold", float("nan"))
         pair = ev.get("most_correlated")
-        pair_s = f" ({' / '.join(map(str, pair))})" if isinstance(pair, (list, tuple)) and pair else ""
+        if isinstance(pair, (list, tuple)):
+            pair = "/".join(map(str, pair))
+        pair_s = f" ({str(pair).replace('/', ' / ')})" if pair else ""
         reasons.append(f"regressors correlated{pair_s}: |r| = {seg.max_corr:.3g} at or above "
                        f"maneuvers.corr_threshold = {thr:g}")
         fixes.append(f"--set maneuvers.corr_threshold={math.ceil(seg.max_corr * 100 + 0.5) / 100:g}")
