@@ -201,3 +201,31 @@ def test_simulated_departure_in_the_truth_file():
     late = {"departure": {"channel": "h", "t_s": 55.0}}
     v = judge(_flight(), _aircraft(), segs, used, _results(), [], Settings(), truth=late)
     assert v.verdict == "accepted" and any(f.rule == "departed" and f.severity == "note" for f in v.findings)
+
+
+def test_departed_simulated_flight_is_rejected_end_to_end(tmp_path):
+    """The issue's case: an open-loop F-4 flight with maneuvers after it departed (the simulator's
+    truth records the departure at 175 s): rejected, on the recorded departure and on the data."""
+    import json
+    import warnings
+
+    from fdtool.io import write
+    from fdtool.pipeline import process_flight
+    from fdtool.sim.simulate import simulate_flight
+
+    spec = ("de:doublet@5,width=1,amp=0.5;da:doublet@20,width=1,amp=1.5;dr:doublet@35,width=1,amp=1.5;"
+            "de:doublet@250,width=1,amp=0.5;da:doublet@300,width=1,amp=1.5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the departure warning and the diverged states' overflow
+        sim = simulate_flight("f4", spec, 400.0, dt=0.05, fidelity="linear", autopilot="off", noise=0.05, seed=3)
+    assert sim.truth["departure"] is not None
+    log = write(sim.flight, tmp_path / "f4dep.csv")
+    (tmp_path / "f4dep.csv.truth.json").write_text(json.dumps(sim.truth, default=str))
+    from pathlib import Path
+
+    cfg = Path(__file__).resolve().parents[2] / "configs" / "f4.toml"
+    o = process_flight(log, cfg, Settings.from_toml(None, {"estimation.methods": ["ee"]}))
+    assert o.ok, o.error
+    assert o.verdict.verdict == "rejected" and set(o.verdict.models.values()) == {"rejected"}
+    rules = {f.rule for f in o.verdict.findings if f.severity == "error"}
+    assert {"departed", "implausible-data"} <= rules
