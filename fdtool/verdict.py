@@ -34,8 +34,8 @@ SEVERITIES: dict[str, str] = {"note": "accepted", "caution": "review", "error": 
 #: R² below which a fit explains almost nothing: rejected (below :data:`~fdtool.vocabulary.POOR_R2`: review)
 REJECT_R2 = 0.2
 #: fraction of residual autocorrelation lags (0.2-1 s, :mod:`fdtool.estimation.diagnostics`) outside the
-#: 95 % bounds above which the residuals are structured (white: about 0.05; the sample flights' good
-#: fits 0.00-0.10, the F-4's body-axis CX fit about 0.5)
+#: 95 % bounds above which the residuals are structured (white: about 0.05; the sample flights' fits
+#: 0.02-0.08 (F-4, B-747) and 0.18-0.26 (Aerosonde multisine, turbulence), their body-axis CX fits 0.73 and 0.91)
 NONWHITE_FRACTION = 0.3
 #: relative standard error above which a derivative is poorly determined (a caution for a primary
 #: derivative, :data:`PRIMARY`; a note for the others, which are often near zero)

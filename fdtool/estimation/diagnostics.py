@@ -7,8 +7,9 @@ Why lags from 0.2 s: the equation-error outputs are built from smoothed and diff
 signals, so their noise is correlated over the smoother's span (a few samples, < 0.1 s at the
 usual cut-offs) even when the model explains the data.  What a missing term leaves in the
 residual is correlated over the aircraft's own time scales (0.2 s to a few seconds), so the
-test looks there: on the sample flights the residuals of a good fit stay inside the bounds at
-all but a few per cent of those lags, the body-axis CX fit of the F-4 (R² 0.87) at about half.
+test looks there: on the sample flights the residuals of the F-4's and B-747's fits leave the
+bounds at 2-8 % of those lags, the Aerosonde's (turbulence) at 18-26 %, the body-axis CX fits (R² 0.87
+on the F-4) at 73 % and 91 % (``docs/report.md``).
 """
 
 from __future__ import annotations
