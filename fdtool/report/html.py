@@ -117,6 +117,8 @@ def _model_sections(outcome: Any, aircraft: Any, reference: Mapping[str, float],
                 "rows": [row for row in all_rows if not (row["bias"] and len(biases) > MAX_BIAS_ROWS)],
                 "biases": biases if len(biases) > MAX_BIAS_ROWS else [],
                 "warnings": list(r.warnings),
+                "conventions": dict((r.extra or {}).get("conventions") or {}),
+                "segment_use": list((r.extra or {}).get("segment_use") or ()),
                 "correlation": correlation_matrix(r),
                 "whiteness": whiteness_evidence(r),
             })
