@@ -26,6 +26,7 @@ never guessed:
 
 from __future__ import annotations
 
+import difflib
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
@@ -422,7 +423,7 @@ def apply_mapping(
         if found is None:
             if not spec.optional:
                 missing = [s for s in _resolve_columns(flight, spec.source, where) if s not in flight]
-                absent.append(f"{name} <- {', '.join(missing)}")
+                absent.append(f"{name} <- {', '.join(missing)}{_nearest_note(missing, flight.names)}")
             continue
         if name == "quaternion":
             srcs = found if spec.order == "wxyz" else (found[3], found[0], found[1], found[2])
@@ -478,14 +479,91 @@ def apply_mapping(
                                   source=c.source, source_unit=c.unit, meta=dict(c.meta))
     if derive:
         _derive(out)
-    missing = [r for r in required if r not in out]
-    if missing:
-        raise MappingError(
-            f"{where}: required channel(s) missing: {', '.join(missing)} "
-            f"(map them under [channels.<name>] in the aircraft config)"
-        )
+    mapped_names = set(out)
+    check_required(mapped_names, flight, cmap, required)
     step = ProcessingStep("apply_mapping", {"map": cmap.to_dict(), "channels": sorted(out)})
     return FlightData(out.values(), flight.meta, flight.history + (step,))
+
+
+def _group_of(name: str, cmap: ChannelMap) -> ChannelSpec | None:
+    """The map entry that would give canonical ``name``: its own, its vector group's or the quaternion's."""
+    if name in cmap.specs:
+        return cmap.specs[name]
+    for g, (comps, _) in VECTOR_GROUPS.items():
+        if name in comps and g in cmap.specs:
+            return cmap.specs[g]
+    if name in ("phi", "theta", "psi") and "quaternion" in cmap.specs:
+        return cmap.specs["quaternion"]
+    return None
+
+
+def nearest_names(name: str, names: Iterable[str], n: int = 3) -> list[str]:
+    """Names of the log closest to ``name`` (:func:`difflib.get_close_matches`; case ignored)."""
+    names = list(names)
+    low = {m.lower(): m for m in names}
+    hits = difflib.get_close_matches(name.lower(), list(low), n=n, cutoff=0.6)
+    if not hits:  # a source named by its last part only ("gyro_y" for "/imu/gyro_y")
+        tail = name.lower().rsplit("/", 1)[-1]
+        hits = [k for k in low if k.rsplit("/", 1)[-1] == tail][:n]
+    return [low[h] for h in hits]
+
+
+def _nearest_note(missing: Sequence[str], names: Iterable[str]) -> str:
+    names = list(names)
+    near = [m for s in missing for m in nearest_names(s, names)]
+    return f" (nearest in the log: {', '.join(dict.fromkeys(near))})" if near else ""
+
+
+def check_required(present: Iterable[str], raw: FlightData, mapping: "ChannelMap | Any | None",
+                   required: Iterable[str], derivable: Iterable[str] = (),
+                   reasons: Mapping[str, Sequence[str]] | None = None) -> None:
+    """Raise one :class:`MappingError` naming every required channel that is neither mapped nor derivable.
+
+    For a channel the map has an entry for, the message names the entry's *source* channel(s)
+    absent from the log and suggests the nearest names the log holds (an optional entry
+    with a typo otherwise passes silently and the canonical name gets the blame).
+
+    Parameters
+    ----------
+    present : iterable of str
+        Canonical channels after mapping.
+    raw : FlightData
+        The flight as read (its source names, for the suggestions).
+    mapping : ChannelMap or AircraftConfig, optional
+    required : iterable of str
+        Canonical channels needed.
+    derivable : iterable of str
+        Channels a later derivation (:mod:`fdtool.derive`) gives: not missing.
+    reasons : mapping, optional
+        Channel → what needs it, added to the message.
+
+    Raises
+    ------
+    MappingError
+        Some required channel can be had neither way.
+    """
+    have = set(present) | set(derivable)
+    missing = [r for r in dict.fromkeys(required) if r not in have]
+    if not missing:
+        return
+    cmap = mapping if isinstance(mapping, ChannelMap) else (getattr(mapping, "channels", None) or ChannelMap())
+    where = raw.meta.get("path", raw.flight_id)
+    parts = []
+    for r in missing:
+        spec = _group_of(r, cmap)
+        why = f" for {', '.join(reasons[r][:2])}" if reasons and reasons.get(r) else ""
+        if spec is not None:
+            srcs = [s for s in (spec.source + tuple(x for fb in spec.fallback for x in fb)) if s not in raw]
+            src = ", ".join(repr(s) for s in srcs) or repr(spec.source[0])
+            parts.append(f"{r}{why}: source {src} of [channels.{spec.name}] is not in the log"
+                         f"{_nearest_note(srcs, raw.names)}")
+        else:
+            from .derive import DERIVATIONS  # the kinematic derivations, named in the hint
+
+            hint = next((f"; or log {', '.join(needs)} to derive it" for made, needs in DERIVATIONS.values()
+                         if r in made), "")
+            parts.append(f"{r}{why}: no [channels.{r}] entry and no column of that name{hint}")
+    raise MappingError(f"{where}: required channel(s) missing: {'; '.join(parts)}")
 
 
 def _check_dim(where: Any, name: str, unit: str, si: str) -> None:

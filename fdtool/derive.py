@@ -46,7 +46,16 @@ DERIVATIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "velocity": (("vn", "ve", "vd"), ("pos_n", "pos_e", "pos_d")),
     "rates": (("p", "q", "r"), ("phi", "theta", "psi")),
     "specific_force": (("ax", "ay", "az"), ("vn", "ve", "vd", "phi", "theta", "psi")),
+    # air data from the ground velocity minus the wind (the logged wind_n/e/d, else zero wind):
+    # unlike the other groups it fills only the members the log lacks (a pitot's V is kept)
+    "air_data": (("V", "alpha", "beta"), ("vn", "ve", "vd", "phi", "theta", "psi")),
 }
+
+#: groups that fill only their missing members (the others run only when none is logged)
+PARTIAL_GROUPS = ("air_data",)
+
+#: wind channels the air-data derivation subtracts when the log has them (NED, m/s)
+WIND = ("wind_n", "wind_e", "wind_d")
 
 
 @dataclass(frozen=True)
@@ -80,6 +89,14 @@ class Derived:
 
     def note(self) -> str:
         """One line for the user: what was derived, its bandwidth and noise."""
+        if self.group == "air_data":
+            scale = {"V": (1.0, "m/s"), "alpha": (np.degrees(1.0), "deg"), "beta": (np.degrees(1.0), "deg")}
+            noise = ", ".join(f"{c} {s * scale[c][0]:.2g} {scale[c][1]}" for c, s in zip(self.channels, self.noise_std))
+            wind = ("the logged wind" if any(w in self.sources for w in WIND)
+                    else "zero wind (no wind channel: right indoors, biased outdoors by the wind)")
+            return (f"{', '.join(self.channels)} derived from the ground velocity and attitude with {wind} "
+                    f"(smoothed to {min(self.cutoff_hz):.2g}-{max(self.cutoff_hz):.2g} Hz; estimated noise {noise}): "
+                    f"not an air-data measurement")
         unit = {"rates": ("deg/s", np.degrees(1.0)), "velocity": ("m/s", 1.0),
                 "specific_force": ("m/s^2", 1.0)}[self.group]
         noise = ", ".join(f"{c} {s * unit[1]:.2g}" for c, s in zip(self.channels, self.noise_std))
@@ -174,13 +191,73 @@ def specific_force_from_velocity(vel: np.ndarray, phi: np.ndarray, theta: np.nda
                       tuple(noise_ned))
 
 
+def air_data_from_ground_velocity(vel: np.ndarray, phi: np.ndarray, theta: np.ndarray, psi: np.ndarray,
+                                  dt: float, wind: np.ndarray | None = None,
+                                  of_position: Derived | None = None) -> tuple[np.ndarray, Derived]:
+    """True airspeed (m/s), angle of attack and sideslip (rad), shape (3, N), from the ground velocity.
+
+    ``[u, v, w] = Cᵀ (v_NED − wind_NED)`` (:func:`fdtool.kinematics.equations.air_data`), with
+    ``C`` from the smoothed attitude.  Without ``wind`` the air is taken as still: exact in a
+    motion-capture hall, off by the wind outdoors (an along-track wind of 3 m/s is a 3 m/s error
+    in V; a cross wind of 3 m/s at 20 m/s is 8.6° of β).
+
+    Parameters
+    ----------
+    vel : numpy.ndarray, shape (3, N)
+        Inertial NED velocity, m/s.
+    phi, theta, psi : numpy.ndarray
+        Euler angles, rad.
+    dt : float
+        Sample interval, s.
+    wind : numpy.ndarray, shape (3, N), optional
+        Wind velocity NED, m/s (zero when None).
+    of_position : Derived, optional
+        The velocity's own derivation when it came from the position (already smooth: not
+        smoothed again, its noise is the derivation's).
+
+    Returns
+    -------
+    (numpy.ndarray, Derived)
+        ``[V, alpha, beta]`` and what was derived (noise σ: the velocity noise for V and
+        σ_v / V for the angles).
+    """
+    from .kinematics.equations import air_data, dcm_body_to_ned
+
+    V_ned = np.asarray(vel, dtype=np.float64)
+    if of_position is None:
+        sm, _, infos = _smooth_diff(V_ned.T, dt)
+        V_ned = sm.T
+        cut = tuple(i["cutoff_hz"] for i in infos)
+        # the smoothed velocity keeps the white noise below its cut-off
+        sig_v = np.array([i["noise_std"] * np.sqrt(2.0 * dt * i["cutoff_hz"]) for i in infos])
+    else:
+        cut = of_position.cutoff_hz
+        sig_v = np.asarray(of_position.noise_std, dtype=np.float64)
+    rel = V_ned - (np.asarray(wind, dtype=np.float64) if wind is not None else 0.0)
+    angles, _, _ = smoothed_attitude(phi, theta, psi, dt)
+    uvw = np.einsum("jin,jn->in", dcm_body_to_ned(*angles), rel)
+    out = air_data(uvw)
+    s = float(np.sqrt(np.mean(sig_v ** 2)))
+    v_mean = float(np.mean(out[0])) if out.shape[1] else 0.0
+    ang = s / v_mean if v_mean > 0 else float("inf")
+    srcs = (("pos_n", "pos_e", "pos_d") if of_position is not None else ("vn", "ve", "vd")) + ("phi", "theta", "psi")
+    if wind is not None:
+        srcs += WIND
+    return out, Derived("air_data", ("V", "alpha", "beta"), srcs, cut, (s, ang, ang), tuple(sig_v))
+
+
 def derivable(names: Sequence[str]) -> set[str]:
     """Canonical channels that :func:`derive_kinematics` would add to a flight holding ``names``
-    (a group only when none of its channels is logged, as there)."""
+    (a group only when none of its channels is logged, as there; the air data fill their missing
+    members)."""
     have = set(names)
     out: set[str] = set()
-    for made, needs in DERIVATIONS.values():
-        if all(n in have or n in out for n in needs) and not any(m in have for m in made):
+    for group, (made, needs) in DERIVATIONS.items():
+        if not all(n in have or n in out for n in needs):
+            continue
+        if group in PARTIAL_GROUPS:
+            out.update(m for m in made if m not in have)
+        elif not any(m in have for m in made):
             out.update(made)
     return out
 
@@ -216,6 +293,10 @@ def derive_kinematics(flight: FlightData, groups: Sequence[str] | None = None) -
     done: list[Derived] = []
     for group in DERIVATIONS:
         made, needs = DERIVATIONS[group]
+        if group in PARTIAL_GROUPS:
+            made = tuple(m for m in made if m not in flight)
+            if not made:
+                continue
         if group not in groups or any(m in flight for m in made) or not all(n in flight for n in needs):
             continue
         if not flight.is_uniform:
@@ -228,6 +309,15 @@ def derive_kinematics(flight: FlightData, groups: Sequence[str] | None = None) -
             arr, info = velocity_from_position(np.array([v["pos_n"], v["pos_e"], v["pos_d"]]), dt)
         elif group == "rates":
             arr, info = rates_from_attitude(v["phi"], v["theta"], v["psi"], dt)
+        elif group == "air_data":
+            of_pos = next((d for d in done if d.group == "velocity"), None)
+            wind = np.array([flight.values(w) for w in WIND]) if all(w in flight for w in WIND) else None
+            full, info = air_data_from_ground_velocity(np.array([v["vn"], v["ve"], v["vd"]]), v["phi"], v["theta"],
+                                                       v["psi"], dt, wind=wind, of_position=of_pos)
+            keep = [i for i, n in enumerate(("V", "alpha", "beta")) if n in made]
+            arr = full[keep]
+            info = Derived(info.group, made, info.sources, info.cutoff_hz,
+                           tuple(info.noise_std[i] for i in keep), info.base_noise)
         else:
             of_pos = next((d for d in done if d.group == "velocity"), None)
             arr, info = specific_force_from_velocity(np.array([v["vn"], v["ve"], v["vd"]]), v["phi"], v["theta"],
@@ -248,5 +338,5 @@ def derive_kinematics(flight: FlightData, groups: Sequence[str] | None = None) -
     return flight, tuple(done)
 
 
-__all__ = ["DERIVATIONS", "Derived", "derivable", "derive_kinematics", "derivative_noise", "rates_from_attitude",
+__all__ = ["DERIVATIONS", "Derived", "PARTIAL_GROUPS", "WIND", "air_data_from_ground_velocity", "derivable", "derive_kinematics", "derivative_noise", "rates_from_attitude",
            "specific_force_from_velocity", "velocity_from_position"]

@@ -32,7 +32,7 @@ import traceback
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .channels import apply_mapping
@@ -44,11 +44,11 @@ from .flight import FlightData
 from .io import input_sha256, read
 from .atomic import FolderLock, atomic_directory, check_writable
 from .kinematics import reconstruct
-from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
 from .maneuvers import detect_maneuvers, manual_segments
 from .outcome import INPUT_ERRORS, FlightOutcome, aircraft_hash, flight_id_of, one_line, unique_warnings
 from .outputs import flight_folder, safe_flight_id
 from .settings import Settings
+from .requirements import derivation_groups, required_channels, wanted_channels
 from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
 log = logging.getLogger(__name__)
@@ -65,13 +65,6 @@ MAX_ANALYSIS_SAMPLES = 2e7
 SCALE_PLAUSIBLE = (0.8, 1.25)
 
 _RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
-
-#: canonical channels a run needs, by its last stage: maneuver detection uses what there is, the
-#: kinematic reconstruction needs its inputs (rates and specific forces), identification all of
-#: :data:`~fdtool.vocabulary.REQUIRED_CHANNELS`
-STAGE_CHANNELS: dict[str, tuple[str, ...]] = {"maneuvers": (), "compat": COMPAT_INPUTS,
-                                              "estimate": REQUIRED_CHANNELS, "report": REQUIRED_CHANNELS}
-
 
 class PipelineError(FdtoolError):
     """A pipeline stage failed for a flight (the class :func:`identify` raises for an unknown error type)."""
@@ -304,8 +297,9 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
         # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
         # without them (on the ranges given, or the whole flight)
-        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=STAGE_CHANNELS[stop_after],
-                                      need_controls=stop_after != "compat")
+        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=required_channels(ac, settings, stop_after),
+                                      need_controls=stop_after != "compat",
+                                      wanted=wanted_channels(ac, settings, stop_after))
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)
         logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
@@ -386,11 +380,22 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
 
 def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings, where: str | Path,
-                   rec: _Record | None = None, required: Sequence[str] = REQUIRED_CHANNELS,
-                   need_controls: bool = True) -> tuple[FlightData, float]:
+                   rec: _Record | None = None, required: Mapping[str, Sequence[str]] | Sequence[str] | None = None,
+                   need_controls: bool = True, wanted: Sequence[str] | None = None) -> tuple[FlightData, float]:
     """The flight as every later stage sees it: mapped to canonical SI channels (``required`` ones
-    must be there), its controls checked (:func:`check_controls`, unless ``need_controls`` is
-    false), resampled at :func:`analysis_rate` onto one uniform time base.
+    must be there or be derivable), its controls checked (:func:`check_controls`, unless
+    ``need_controls`` is false), resampled at :func:`analysis_rate` onto one uniform time base, and
+    the needed channels the log lacks derived (:func:`fdtool.derive.derive_kinematics`: rates from
+    the attitude, specific forces from position or velocity, air data from the ground velocity).
+
+    Parameters
+    ----------
+    required : mapping or sequence of str, optional
+        Channels needed (with what needs them, :func:`fdtool.requirements.required_channels`);
+        by default those of a whole ``identify`` run.
+    wanted : sequence of str, optional
+        Channels derived when missing and derivable, not an error when not
+        (:func:`fdtool.requirements.wanted_channels`; by default those of an ``identify`` run).
 
     Returns
     -------
@@ -400,13 +405,23 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
     Raises
     ------
     MappingError
-        A required channel or every control is missing.
+        A required channel can be neither mapped nor derived (the message names the map entry's
+        missing source and the nearest names in the log), or every control is missing.
     ReaderError
         The flight would be more than :data:`MAX_ANALYSIS_SAMPLES` samples (a broken time column).
     """
+    from .channels import check_required
+    from .derive import derivable, derive_kinematics
+
     rec = rec or _Record(raw.flight_id)
+    if required is None:
+        required = required_channels(aircraft, settings)
+    if wanted is None:
+        wanted = list(wanted_channels(aircraft, settings))
+    reasons = dict(required) if isinstance(required, Mapping) else {r: () for r in required}
     with rec.step("mapping"):
-        mapped = apply_mapping(raw, aircraft, required=tuple(required))
+        mapped = apply_mapping(raw, aircraft)
+        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names), reasons=reasons)
         if need_controls:
             check_controls(mapped, where)
         rate = analysis_rate(mapped, settings)
@@ -417,7 +432,43 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
                               f"(a bad time stamp?) or lower resample.rate_hz")
     with rec.step("resample"):
         flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
+    groups = derivation_groups(flight.names, list(reasons) + list(wanted))
+    if groups:
+        # each derivation's bandwidth and noise is a DataQualityWarning (kept in the outcome) and
+        # its provenance a ``derive`` step in the channel history
+        with rec.step("derive"):
+            flight, _ = derive_kinematics(flight, groups)
+    if "V" in reasons and not any(c in flight for c in ("qbar", "rho")):
+        flight = _nominal_density(flight, aircraft, where, rec)
     return flight, rate
+
+
+def _nominal_density(flight: FlightData, aircraft: AircraftConfig, where: str | Path, rec: _Record) -> FlightData:
+    """The flight with a constant air density from the config (``flight_condition.rho_kgm3``, else the ISA
+    density at ``flight_condition.altitude_m``): the coefficients need q̄ = ρV²/2 and the log has no ρ, h or q̄.
+
+    Raises
+    ------
+    MappingError
+        The config gives neither (the message says which keys would do).
+    """
+    import numpy as np
+
+    from .atmosphere import density
+    from .flight import Channel, ProcessingStep
+
+    fc = aircraft.flight_condition
+    if "rho_kgm3" in fc:
+        rho, how = float(fc["rho_kgm3"]), "flight_condition.rho_kgm3"
+    elif "altitude_m" in fc:
+        rho, how = float(density(np.array([float(fc["altitude_m"])]))[0]), "ISA at flight_condition.altitude_m"
+    else:
+        raise MappingError(f"{where}: the coefficients need the dynamic pressure, and the log has no qbar, rho or h "
+                           f"channel: map one, or give flight_condition.rho_kgm3 (or altitude_m) in the aircraft config")
+    rec.note("mapping", f"no qbar, rho or h logged: constant air density {rho:.4g} kg/m^3 from {how}")
+    ch = Channel("rho", flight.time, np.full(flight.time.size, rho), "kg/m^3", source=f"config({how})",
+                 source_unit="kg/m^3")
+    return flight.with_channels([ch], ProcessingStep("nominal_density", {"rho_kgm3": rho, "from": how}))
 
 
 def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Settings,

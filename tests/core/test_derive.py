@@ -33,8 +33,9 @@ def test_closed_form_roll_and_turn():
     with pytest.warns(DataQualityWarning) as caught:
         out, done = derive_kinematics(fl)
     notes = [str(w.message) for w in caught]
-    assert len(notes) == 3 and any("derived from phi, theta, psi by smoothed differentiation" in n for n in notes)
-    assert [d.group for d in done] == ["velocity", "rates", "specific_force"]
+    assert len(notes) == 4 and any("derived from phi, theta, psi by smoothed differentiation" in n for n in notes)
+    assert any("zero wind" in n for n in notes)
+    assert [d.group for d in done] == ["velocity", "rates", "specific_force", "air_data"]
     inner = slice(50, -50)
     np.testing.assert_allclose(out.values("p")[inner], 0.3, atol=1e-6)
     np.testing.assert_allclose(out.values("q")[inner], 0.0, atol=1e-6)
@@ -52,7 +53,12 @@ def test_closed_form_roll_and_turn():
     assert out["p"].source == "derived(phi,theta,psi)"
     assert out["ax"].source == "derived(pos_n,pos_e,pos_d,phi,theta,psi)"
     step = [s for s in out.history if s.name == "derive"]
-    assert len(step) == 3 and step[2].params["cutoff_hz"]
+    assert len(step) == 4 and step[2].params["cutoff_hz"]
+    # still air: the airspeed is the ground speed R w, the sideslip the angle between the body x axis
+    # (psi = 0, north) and the track
+    track = w * t
+    np.testing.assert_allclose(out.values("V")[inner], R * w, rtol=1e-3)
+    np.testing.assert_allclose(out.values("beta")[inner], np.arcsin(np.cos(phi) * np.sin(track))[inner], atol=2e-3)
 
 
 def test_logged_channels_are_never_replaced_and_derivable():
@@ -64,7 +70,9 @@ def test_logged_channels_are_never_replaced_and_derivable():
         out, done = derive_kinematics(fl)
     assert done == () and np.all(out.values("p") == 9.0)
     assert derivable(["pos_n", "pos_e", "pos_d", "phi", "theta", "psi"]) == {
-        "vn", "ve", "vd", "p", "q", "r", "ax", "ay", "az"}
+        "vn", "ve", "vd", "p", "q", "r", "ax", "ay", "az", "V", "alpha", "beta"}
+    # the air data fill only what is missing: a logged (pitot) V is kept
+    assert derivable(["vn", "ve", "vd", "phi", "theta", "psi", "V"]) == {"ax", "ay", "az", "alpha", "beta", "p", "q", "r"}
     assert derivable(["vn", "ve", "vd"]) == set()
 
 
