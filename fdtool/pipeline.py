@@ -313,8 +313,10 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         compat = None
         if upto >= STAGES.index("compat"):
             if not usable:
+                low = sum("not_wingborne" in (s.evidence or {}) for s in segments)
+                why = f", {low} of them below the wing-borne airspeed" if low else ""
                 raise EstimationError(
-                    f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
+                    f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
             if settings.compat.enabled or stop_after == "compat":
                 with rec.step("compat"):
@@ -492,8 +494,53 @@ def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Setti
     if ranges:
         segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers))
         return segments, segments
-    segments = list(detect_maneuvers(flight, aircraft, settings.maneuvers))
+    segments = wingborne(list(detect_maneuvers(flight, aircraft, settings.maneuvers)), flight, aircraft, rec)
     return segments, [s for s in segments if s.rating != "poor"]
+
+
+#: lift coefficient the wing-borne test allows (a generous upper bound of an unflapped wing's C_L,max)
+CL_WINGBORNE = 2.0
+
+
+def wingborne(segments: Sequence[Segment], flight: FlightData, aircraft: AircraftConfig,
+              rec: _Record | None = None) -> list[Segment]:
+    """The detected maneuvers, those flown below the wing-borne airspeed rated poor.
+
+    Below ``V_wb = sqrt(2 m g / (ρ S C_L))`` with ``C_L`` = :data:`CL_WINGBORNE` the wing cannot
+    carry the weight: the aircraft is on the ground, hovering on rotors (a multicopter, a VTOL in
+    rotary-wing mode), or its airspeed is wrong.  Aerodynamic coefficients from such data are
+    meaningless (q̄ near zero divides them), so the maneuver is not used.  Manual ranges are the
+    user's and are not tested.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    if "V" not in flight or not segments:
+        return list(segments)
+    t, V = flight.time, flight.values("V")
+    rho = flight.values("rho") if "rho" in flight else np.full(t.size, 1.225)
+    out: list[Segment] = []
+    dropped = 0
+    for seg in segments:
+        i0, i1 = np.searchsorted(t, seg.t_start), np.searchsorted(t, seg.t_end, side="right")
+        if i1 - i0 < 2:
+            out.append(seg)
+            continue
+        v = float(np.mean(V[i0:i1]))
+        v_wb = float(np.sqrt(2.0 * aircraft.mass_kg * 9.80665 / (np.mean(rho[i0:i1]) * aircraft.wing_area_m2
+                                                                 * CL_WINGBORNE)))
+        if v < v_wb and seg.rating != "poor":
+            dropped += 1
+            ev = dict(seg.evidence or {})
+            ev["not_wingborne"] = f"mean V {v:.3g} m/s below the wing-borne {v_wb:.3g} m/s"
+            seg = dataclasses.replace(seg, rating="poor", evidence=ev)
+        out.append(seg)
+    if dropped:
+        (rec or _Record(flight.flight_id)).note(
+            "maneuvers", f"{dropped} maneuver(s) rated poor: flown below the wing-borne airspeed sqrt(2 m g / "
+                         f"(rho S CL)) with CL = {CL_WINGBORNE:g} (on the ground, hovering, or a wrong airspeed)")
+    return out
 
 
 def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Sequence[Segment], settings: Settings,
@@ -625,6 +672,6 @@ def error_of(outcome: FlightOutcome) -> FdtoolError:
 
 
 __all__ = ["FlightOutcome", "INPUT_ERRORS", "MAX_ANALYSIS_SAMPLES", "PipelineError", "SCALE_PLAUSIBLE", "STAGES",
-           "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
+           "CL_WINGBORNE", "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
            "error_of", "estimate_history", "find_maneuvers", "flight_id_of", "identify", "implausible_corrections",
-           "merge_ranges", "prepare_flight", "process_flight"]
+           "merge_ranges", "prepare_flight", "process_flight", "wingborne"]
