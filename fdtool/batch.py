@@ -155,14 +155,17 @@ def run_batch(
     campaign: bool = True,
     timeout_s: float | None = None,
     command_line: str = "",
+    flight_per_file: bool | None = None,
 ) -> BatchResult:
     """Identify many flights, one isolated job each, and write the campaign summary.
 
     Parameters
     ----------
     inputs : sequence of path
-        Log files (or folders of topic files, each one flight).  Two inputs with the
-        same flight id are a usage error.
+        Log files, folders and glob patterns: :func:`fdtool.io.inputs.flight_inputs` says which
+        flights they stand for (a folder of CSV topic files sharing one clock is one flight,
+        another folder a folder of flights), and checks every one exists before any flight
+        starts.  Two inputs with the same flight id are a usage error.
     aircraft : AircraftConfig or path
         Aircraft config for all flights.
     settings : Settings, optional
@@ -189,6 +192,8 @@ def run_batch(
         (local executor; the flights then always run in worker processes).
     command_line : str
         Recorded in each ``outcome.json``.
+    flight_per_file : bool, optional
+        For folders: None the folder rule, True each file a flight, False each folder one flight.
 
     Progress goes to the ``fdtool.batch`` logger, one INFO line per finished flight
     ("[3/20] f4_003: ok (2.1 s)"); flights run in this process also log their stages
@@ -202,6 +207,8 @@ def run_batch(
     ------
     ConfigError
         No inputs, two inputs of one flight id, bad executor options.
+    ReaderError
+        An input that does not exist, a glob matching nothing (nothing is analysed).
     OutputError
         ``out_dir`` cannot be created or written (read-only, full, permission denied).
     """
@@ -212,9 +219,11 @@ def run_batch(
     settings = (settings or Settings()).validate()
     ac = load_aircraft(aircraft)
     out_root = Path(out_dir)
-    paths = [Path(p) for p in inputs]
-    if not paths:
+    from .io.inputs import flight_inputs
+
+    if not inputs:
         raise ConfigError("no input files given")
+    paths = flight_inputs(list(inputs), flight_per_file)
     ids: dict[str, Path] = {}
     for p in paths:
         fid = flight_id_of(p)

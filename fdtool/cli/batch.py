@@ -13,7 +13,8 @@ from pathlib import Path
 
 import click
 
-from .options import (aircraft_option, build_settings, command_line, json_option, method_option, out_option,
+from .options import (aircraft_option, build_settings, command_line, flight_per_file_option, json_option,
+                      method_option, out_option,
                       overwrite_option, quiet_option, set_option, settings_option)
 
 
@@ -33,12 +34,13 @@ from .options import (aircraft_option, build_settings, command_line, json_option
               help="Time limit per flight: a flight still running after it is stopped and fails (local executor).")
 @click.option("--no-resume", "no_resume", is_flag=True, help="Redo flights whose results are up to date.")
 @overwrite_option
+@flight_per_file_option
 @json_option
 @quiet_option
 def batch_cmd(inputs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
               sets: tuple[str, ...], jobs: int, executor: str, scheduler: str | None, timeout_s: float | None,
-              no_resume: bool, overwrite: bool, as_json: bool, quiet: bool) -> None:
-    """Identify INPUTS (log files) one isolated job each; skip flights already done with the same settings."""
+              no_resume: bool, overwrite: bool, flight_per_file: bool | None, as_json: bool, quiet: bool) -> None:
+    """Identify INPUTS (log files, folders, quoted globs) one isolated job each; skip flights already done."""
     from ..batch import run_batch
     from ..report.tables import dumps_json
     from .progress import install
@@ -47,7 +49,7 @@ def batch_cmd(inputs: tuple[Path, ...], aircraft: str, out: str, settings_file: 
     install(quiet=quiet or as_json)
     res = run_batch(list(inputs), aircraft, settings, out, jobs=jobs, executor=executor, scheduler=scheduler,
                     timeout_s=timeout_s, resume=not no_resume, overwrite=overwrite or no_resume, campaign=True,
-                    command_line=command_line("batch", inputs))
+                    command_line=command_line("batch", inputs), flight_per_file=flight_per_file)
     if as_json:
         click.echo(dumps_json({"exit_code": res.exit_code, "summary_csv": res.summary_csv,
                                "report_html": res.report_html, "flights": [o.to_dict() for o in res.outcomes]}),

@@ -15,7 +15,8 @@ from typing import Any
 import click
 
 from ..errors import ConfigError
-from .options import (aircraft_option, build_settings, command_line, json_option, method_option, out_option,
+from .options import (aircraft_option, build_settings, command_line, flight_per_file_option, json_option,
+                      method_option, out_option,
                       overwrite_option, quiet_option, segment_option, set_option, settings_option)
 
 
@@ -49,11 +50,12 @@ def flight_summary(o: Any) -> str:
 @set_option
 @click.option("--jobs", type=int, default=1, show_default=True, help="Flights in parallel (0 = one per CPU).")
 @overwrite_option
+@flight_per_file_option
 @json_option
 @quiet_option
 def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
                  segment: tuple[tuple[float, float], ...], sets: tuple[str, ...], jobs: int, overwrite: bool,
-                 as_json: bool, quiet: bool) -> None:
+                 flight_per_file: bool | None, as_json: bool, quiet: bool) -> None:
     """Identify the derivatives of one or more flights and write tables, figures and report.html."""
     from ..aircraft import load_aircraft
     from ..batch import run_batch
@@ -66,7 +68,7 @@ def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file:
         raise ConfigError(f"--jobs {jobs}: must be 0 (one per CPU) or positive")
     install(quiet=quiet or as_json)
     batch = run_batch(list(logs), ac, settings, out, jobs=jobs, resume=False, overwrite=overwrite, campaign=False,
-                      command_line=command_line("identify", logs))
+                      command_line=command_line("identify", logs), flight_per_file=flight_per_file)
     if as_json:
         click.echo(dumps_json({"exit_code": batch.exit_code, "flights": [o.to_dict() for o in batch.outcomes]}),
                    nl=False)

@@ -104,6 +104,14 @@ def overwrite_option(f: Callable[..., Any]) -> Callable[..., Any]:
     return click.option("--overwrite", is_flag=True, help="Replace existing results.")(f)
 
 
+def flight_per_file_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--flight-per-file/--one-flight`` as ``flight_per_file`` (None: the folder rule of
+    :mod:`fdtool.io.inputs` decides)."""
+    return click.option("--flight-per-file/--one-flight", "flight_per_file", default=None,
+                        help="A folder given: each log file in it is a flight / the folder is one flight (default: "
+                             "one flight when it holds only CSV topic files sharing one epoch clock).")(f)
+
+
 def json_option(f: Callable[..., Any]) -> Callable[..., Any]:
     """``--json`` as ``as_json``."""
     return click.option("--json", "as_json", is_flag=True, help="Print only a JSON document on stdout.")(f)
