@@ -115,12 +115,12 @@ def required_channels(aircraft: AircraftConfig, settings: Settings,
 
 
 def wanted_channels(aircraft: AircraftConfig, settings: Settings, stop_after: str = "report") -> dict[str, tuple[str, ...]]:
-    """Channels the models of one axis use (``alpha`` for the longitudinal ones, ``beta`` for the lateral):
-    derived when the log lacks them and can give them, not an error when it cannot."""
-    if stop_after not in ("estimate", "report"):
-        return {}
+    """Channels a whole run uses that a run up to ``stop_after`` does not require (``alpha`` for the
+    longitudinal models, ``beta`` for the lateral; the rates for maneuver detection alone): derived
+    when the log lacks them and can give them, not an error when it cannot."""
     req = required_channels(aircraft, settings, stop_after)
-    out: dict[str, tuple[str, ...]] = {}
+    out: dict[str, tuple[str, ...]] = {c: why for c, why in required_channels(aircraft, settings).items()
+                                       if c not in req}
     for ax_need in model_channels(aircraft, settings).values():
         for c, why in ax_need.items():
             if c not in req:
