@@ -516,7 +516,8 @@ def _nearest_note(missing: Sequence[str], names: Iterable[str]) -> str:
 
 def check_required(present: Iterable[str], raw: FlightData, mapping: "ChannelMap | Any | None",
                    required: Iterable[str], derivable: Iterable[str] = (),
-                   reasons: Mapping[str, Sequence[str]] | None = None) -> None:
+                   reasons: Mapping[str, Sequence[str]] | None = None,
+                   derive_from: Mapping[str, Sequence[str]] | None = None) -> None:
     """Raise one :class:`MappingError` naming every required channel that is neither mapped nor derivable.
 
     For a channel the map has an entry for, the message names the entry's *source* channel(s)
@@ -536,6 +537,9 @@ def check_required(present: Iterable[str], raw: FlightData, mapping: "ChannelMap
         Channels a later derivation (:mod:`fdtool.derive`) gives: not missing.
     reasons : mapping, optional
         Channel → what needs it, added to the message.
+    derive_from : mapping, optional
+        Channel → the channels a derivation would make it from (the hint for a channel without
+        a map entry; :data:`fdtool.derive.DERIVATIONS`).
 
     Raises
     ------
@@ -558,12 +562,10 @@ def check_required(present: Iterable[str], raw: FlightData, mapping: "ChannelMap
             parts.append(f"{r}{why}: source {src} of [channels.{spec.name}] is not in the log"
                          f"{_nearest_note(srcs, raw.names)}")
         else:
-            from .derive import DERIVATIONS  # the kinematic derivations, named in the hint
-
-            hint = next((f"; or log {', '.join(needs)} to derive it" for made, needs in DERIVATIONS.values()
-                         if r in made), "")
+            needs = (derive_from or {}).get(r)
+            hint = f"; or log {', '.join(needs)} to derive it" if needs else ""
             parts.append(f"{r}{why}: no [channels.{r}] entry and no column of that name{hint}")
-    raise MappingError(f"{where}: required channel(s) missing: {'; '.join(parts)}")
+    raise MappingError(f"{where}: required channel(s) missing: {', '.join(missing)} ({'; '.join(parts)})")
 
 
 def _check_dim(where: Any, name: str, unit: str, si: str) -> None:

@@ -413,7 +413,7 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
         The flight would be more than :data:`MAX_ANALYSIS_SAMPLES` samples (a broken time column).
     """
     from .channels import check_required
-    from .derive import derivable, derive_kinematics
+    from .derive import DERIVATIONS, derivable, derive_kinematics
 
     rec = rec or _Record(raw.flight_id)
     if required is None:
@@ -423,7 +423,8 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
     reasons = dict(required) if isinstance(required, Mapping) else {r: () for r in required}
     with rec.step("mapping"):
         mapped = apply_mapping(raw, aircraft)
-        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names), reasons=reasons)
+        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names), reasons=reasons,
+                       derive_from={c: needs for made, needs in reversed(DERIVATIONS.values()) for c in made})
         if need_controls:
             check_controls(mapped, where)
         rate = analysis_rate(mapped, settings)

@@ -31,6 +31,7 @@ import os
 from pathlib import Path
 from typing import Any, Sequence
 
+from .._paths import checked_stat
 from ..errors import ReaderError
 
 #: suffixes read as topic files of one flight when a folder holds nothing else
@@ -165,14 +166,17 @@ def flight_inputs(paths: Sequence[Any], flight_per_file: bool | None = None) -> 
         if _is_glob(s) and not os.path.lexists(s):
             hits = sorted(_glob.glob(s))
             if not hits:
-                missing.append(f"{s} (no files match)")
+                missing.append(f"{s}: no files match")
             expanded.extend(Path(h) for h in hits)
-        elif not os.path.lexists(s) or (os.path.islink(s) and not os.path.exists(s)):
-            missing.append(s)
         else:
+            try:  # missing, a broken link, a link loop, no access: the readers' own one-line words
+                checked_stat(Path(s), ReaderError)
+            except ReaderError as e:
+                missing.append(str(e))
+                continue
             expanded.append(Path(s))
     if missing:
-        raise ReaderError(f"input(s) not found: {', '.join(missing)} (nothing was analysed)")
+        raise ReaderError(f"{'; '.join(missing)} (nothing was analysed)")
     out: list[Path] = []
     for p in expanded:
         if not p.is_dir():
@@ -198,7 +202,7 @@ def _folder_flights(folder: Path, flight_per_file: bool | None, nested: bool) ->
     for d in dirs:
         flights.extend(_folder_flights(d, None, nested=True) if flight_per_file is None else [d])
     if not flights:
-        raise ReaderError(f"{folder}: holds no log file (known suffixes: {', '.join(sorted(log_suffixes()))})")
+        raise ReaderError(f"{folder}: holds no log file (no CSV files, nor any of {', '.join(sorted(log_suffixes()))})")
     return sorted(flights)
 
 

@@ -74,7 +74,7 @@ def test_other_formats_and_subfolders(tmp_path: Path) -> None:
 def test_globs_and_missing_inputs(tmp_path: Path) -> None:
     a, b = _relative(tmp_path / "a.csv"), _relative(tmp_path / "b.csv")
     assert flight_inputs([str(tmp_path / "*.csv")]) == [a, b]
-    with pytest.raises(ReaderError, match=r"not found: .*nope\.csv, .*\*\.ulg \(no files match\)"):
+    with pytest.raises(ReaderError, match=r"nope\.csv: no such file.*; .*\*\.ulg: no files match \(nothing was analysed\)"):
         flight_inputs([a, tmp_path / "nope.csv", str(tmp_path / "*.ulg")])
     empty = tmp_path / "empty"
     empty.mkdir()
