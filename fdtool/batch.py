@@ -141,6 +141,17 @@ def _lost(path: Path, failure: JobFailed, settings_hash: str, ac: AircraftConfig
                          command_line=command_line)
 
 
+def _not_run(path: str, problems: dict[str, str], settings: Settings, ac: AircraftConfig,
+             command_line: str) -> FlightOutcome:
+    """The outcome of an input not analysed because it, or another input, cannot be had."""
+    from .errors import ReaderError
+
+    error = problems.get(path) or f"{path}: not analysed: {len(problems)} other input(s) missing ({', '.join(problems)})"
+    return FlightOutcome(flight_id=flight_id_of(path), input_path=path, status="failed", error=error,
+                         error_type=ReaderError.__name__, stage="input", settings_hash=settings.hash(),
+                         aircraft=ac.name, aircraft_sha256=aircraft_hash(ac), command_line=command_line)
+
+
 def run_batch(
     inputs: Sequence[str | Path],
     aircraft: AircraftConfig | str | Path,
@@ -208,7 +219,10 @@ def run_batch(
     ConfigError
         No inputs, two inputs of one flight id, bad executor options.
     ReaderError
-        An input that does not exist, a glob matching nothing (nothing is analysed).
+        A folder of flights that cannot be split (:func:`fdtool.io.inputs.flight_inputs`).
+
+    An input that does not exist or a glob matching nothing is found before any flight: every
+    input then fails on its input (``exit_code`` 2) and nothing is analysed or written.
     OutputError
         ``out_dir`` cannot be created or written (read-only, full, permission denied).
     """
@@ -219,10 +233,15 @@ def run_batch(
     settings = (settings or Settings()).validate()
     ac = load_aircraft(aircraft)
     out_root = Path(out_dir)
-    from .io.inputs import flight_inputs
+    from .io.inputs import flight_inputs, missing_inputs
 
     if not inputs:
         raise ConfigError("no input files given")
+    problems = dict(missing_inputs(list(inputs)))
+    if problems:
+        # found before any work: every input fails on its input (exit status 2), nothing is analysed
+        return BatchResult(tuple(_not_run(str(p), problems, settings, ac, command_line) for p in inputs),
+                           out_dir=str(out_root))
     paths = flight_inputs(list(inputs), flight_per_file)
     ids: dict[str, Path] = {}
     for p in paths:

@@ -159,24 +159,11 @@ def flight_inputs(paths: Sequence[Any], flight_per_file: bool | None = None) -> 
     """
     if not paths:
         raise ReaderError("no input files given")
-    expanded: list[Path] = []
-    missing: list[str] = []
-    for p in paths:
-        s = str(p)
-        if _is_glob(s) and not os.path.lexists(s):
-            hits = sorted(_glob.glob(s))
-            if not hits:
-                missing.append(f"{s}: no files match")
-            expanded.extend(Path(h) for h in hits)
-        else:
-            try:  # missing, a broken link, a link loop, no access: the readers' own one-line words
-                checked_stat(Path(s), ReaderError)
-            except ReaderError as e:
-                missing.append(str(e))
-                continue
-            expanded.append(Path(s))
-    if missing:
-        raise ReaderError(f"{'; '.join(missing)} (nothing was analysed)")
+    problems = missing_inputs(paths)
+    if problems:
+        raise ReaderError(f"{'; '.join(m for _, m in problems)} (nothing was analysed)")
+    expanded = [Path(h) for p in paths for h in (sorted(_glob.glob(str(p))) if _is_glob(str(p))
+                                                 and not os.path.lexists(str(p)) else [str(p)])]
     out: list[Path] = []
     for p in expanded:
         if not p.is_dir():
@@ -185,6 +172,23 @@ def flight_inputs(paths: Sequence[Any], flight_per_file: bool | None = None) -> 
             out.append(p)
         else:
             out.extend(_folder_flights(p, flight_per_file, nested=False))
+    return out
+
+
+def missing_inputs(paths: Sequence[Any]) -> list[tuple[str, str]]:
+    """The inputs that cannot be had, each with a one-line reason: missing, a broken link or a link
+    loop, no access (the readers' own words), a glob that matches nothing."""
+    out = []
+    for p in paths:
+        s = str(p)
+        if _is_glob(s) and not os.path.lexists(s):
+            if not _glob.glob(s):
+                out.append((s, f"{s}: no files match"))
+            continue
+        try:
+            checked_stat(Path(s), ReaderError)
+        except ReaderError as e:
+            out.append((s, str(e)))
     return out
 
 
@@ -207,4 +211,4 @@ def _folder_flights(folder: Path, flight_per_file: bool | None, nested: bool) ->
 
 
 __all__ = ["TOPIC_SUFFIXES", "csv_time_span", "flight_inputs", "folder_is_one_flight", "folder_logs",
-           "log_suffixes", "shares_time_base"]
+           "log_suffixes", "missing_inputs", "shares_time_base"]
