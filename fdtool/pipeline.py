@@ -48,6 +48,7 @@ from .maneuvers import detect_maneuvers, manual_segments
 from .outcome import INPUT_ERRORS, FlightOutcome, aircraft_hash, flight_id_of, one_line, unique_warnings
 from .outputs import flight_folder, safe_flight_id
 from .settings import Settings
+from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
 from .requirements import derivation_groups, required_channels, wanted_channels
 from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
@@ -299,7 +300,8 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         # without them (on the ranges given, or the whole flight)
         flight, rate = prepare_flight(raw, ac, settings, path, rec, required=required_channels(ac, settings, stop_after),
                                       need_controls=stop_after != "compat",
-                                      wanted=wanted_channels(ac, settings, stop_after))
+                                      wanted=wanted_channels(ac, settings, stop_after),
+                                      logged_only=COMPAT_INPUTS if stop_after == "compat" else ())
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)
         logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
@@ -318,7 +320,12 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
                 raise EstimationError(
                     f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
-            if settings.compat.enabled or stop_after == "compat":
+            derived_inputs = [c for c in COMPAT_INPUTS if c in flight and flight[c].meta.get("derived")]
+            if derived_inputs and stop_after != "compat" and settings.compat.enabled:
+                # rates and accelerations made from the attitude and position cannot test their consistency
+                rec.note("compat", f"skipped: its inputs {', '.join(derived_inputs)} are derived from the attitude and "
+                                   f"position it would check against")
+            elif settings.compat.enabled or stop_after == "compat":
                 with rec.step("compat"):
                     compat, flight = check_compatibility(flight, ac, usable, settings, rec)
 
@@ -383,7 +390,8 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
 def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings, where: str | Path,
                    rec: _Record | None = None, required: Mapping[str, Sequence[str]] | Sequence[str] | None = None,
-                   need_controls: bool = True, wanted: Sequence[str] | None = None) -> tuple[FlightData, float]:
+                   need_controls: bool = True, wanted: Sequence[str] | None = None,
+                   logged_only: Sequence[str] = ()) -> tuple[FlightData, float]:
     """The flight as every later stage sees it: mapped to canonical SI channels (``required`` ones
     must be there or be derivable), its controls checked (:func:`check_controls`, unless
     ``need_controls`` is false), resampled at :func:`analysis_rate` onto one uniform time base, and
@@ -398,6 +406,9 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
     wanted : sequence of str, optional
         Channels derived when missing and derivable, not an error when not
         (:func:`fdtool.requirements.wanted_channels`; by default those of an ``identify`` run).
+    logged_only : sequence of str
+        Required channels that must be logged, not derived (``fdtool compat``: rates derived from
+        the attitude cannot test the attitude).
 
     Returns
     -------
@@ -423,7 +434,8 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
     reasons = dict(required) if isinstance(required, Mapping) else {r: () for r in required}
     with rec.step("mapping"):
         mapped = apply_mapping(raw, aircraft)
-        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names), reasons=reasons,
+        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names) - set(logged_only),
+                       reasons=reasons,
                        derive_from={c: needs for made, needs in reversed(DERIVATIONS.values()) for c in made})
         if need_controls:
             check_controls(mapped, where)

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.realdata
 
 REPO = Path(__file__).resolve().parents[2]
 FULL_SET = ("derivatives.csv", "derivatives.json", "derivatives.md", "maneuvers.csv", "maneuvers.json",
-            "compat.json", "compat.csv", "report.html", "outcome.json")
+            "report.html", "outcome.json")
 
 
 def _identify(args: list[str], capsys) -> tuple[int, str, str]:
@@ -42,6 +42,11 @@ def test_identify_real_uav_log(flight_data_dir: Path, tmp_path: Path, capsys, lo
     assert any((folder / "figures").glob("*.png"))
     outcome = json.loads((folder / "outcome.json").read_text())
     assert outcome["status"] == "ok"
+    # the compatibility check runs on logged rates and accelerations (ALFA), and is skipped, saying
+    # why, when they are derived from the pose it would check (cubs2)
+    derived_inputs = "p" in derived
+    assert (folder / "compat.json").is_file() != derived_inputs
+    assert any(w.startswith("compat: skipped: its inputs") for w in outcome["warnings"]) == derived_inputs
     notes = " ".join(w for w in outcome["warnings"] if w.startswith("derive:"))
     for c in derived:  # each derived channel is announced with its bandwidth and noise
         assert f"{c}," in notes or f"{c} derived" in notes, c
