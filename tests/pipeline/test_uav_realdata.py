@@ -15,7 +15,7 @@ pytestmark = pytest.mark.realdata
 
 REPO = Path(__file__).resolve().parents[2]
 FULL_SET = ("derivatives.csv", "derivatives.json", "derivatives.md", "maneuvers.csv", "maneuvers.json",
-            "report.html", "outcome.json")
+            "compat.json", "report.html", "outcome.json")
 
 
 def _identify(args: list[str], capsys) -> tuple[int, str, str]:
@@ -45,7 +45,6 @@ def test_identify_real_uav_log(flight_data_dir: Path, tmp_path: Path, capsys, lo
     # the compatibility check runs on logged rates and accelerations (ALFA), and is skipped, saying
     # why, when they are derived from the pose it would check (cubs2)
     derived_inputs = "p" in derived
-    assert (folder / "compat.json").is_file() != derived_inputs
     assert any(w.startswith("compat: skipped: its inputs") for w in outcome["warnings"]) == derived_inputs
     notes = " ".join(w for w in outcome["warnings"] if w.startswith("derive:"))
     for c in derived:  # each derived channel is announced with its bandwidth and noise
