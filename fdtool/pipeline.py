@@ -41,7 +41,8 @@ from .errors import (EstimationError, FdtoolError, MappingError, OutputError, Ou
 from .estimation import estimate
 from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
 from .flight import FlightData
-from .io import input_sha256, read
+from .io import input_sha256, read, read_records
+from .io.records import record_ranges
 from .atomic import FolderLock, atomic_directory, check_writable
 from .kinematics import reconstruct
 from .maneuvers import detect_maneuvers, manual_segments
@@ -66,6 +67,40 @@ MAX_ANALYSIS_SAMPLES = 2e7
 SCALE_PLAUSIBLE = (0.8, 1.25)
 
 _RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
+
+def stage_channels(stop_after: str, aircraft: AircraftConfig, settings: Settings) -> dict[str, tuple[str, ...]]:
+    """The channels a run up to ``stop_after`` needs, each with what needs it
+    (:func:`fdtool.requirements.required_channels`), except that
+
+    * a run whose methods are all model-based (``oe``, ``fdoe``, ``tf``) needs only what its dynamic
+      model reads, which the fit checks naming the channel (an HFB-320 longitudinal log has no ``p``);
+    * an estimate whose named models are all state-space rows needs only the channels of those rows
+      (a simulated short-period record of w, q, δe and a_z has no airspeed or lateral channels).
+    """
+    from .estimation.model_api import MODEL_METHODS
+
+    if stop_after not in ("estimate", "report"):
+        return required_channels(aircraft, settings, stop_after)
+    if all(m in MODEL_METHODS for m in settings.estimation.methods):
+        return {}
+    from .estimation.models import resolve_models, state_row_channels
+
+    try:
+        specs = resolve_models(settings.estimation.models, aircraft.extra, (), aircraft.path or aircraft.name)
+    except FdtoolError:
+        specs = []  # the estimate stage reports the bad model with its own message
+    explicit = bool(settings.estimation.models) or bool((aircraft.extra or {}).get("models"))
+    if not explicit or not specs or any(sp.form != "state_space" for sp in specs):
+        try:
+            return required_channels(aircraft, settings, stop_after)
+        except FdtoolError:
+            return required_channels(aircraft, settings, "compat") if settings.compat.enabled else {}
+    need: dict[str, tuple[str, ...]] = {}
+    for sp in specs:
+        for c in state_row_channels(sp):
+            need.setdefault(c, (f"model {sp.name} (state-space row)",))
+    return need
+
 
 class PipelineError(FdtoolError):
     """A pipeline stage failed for a flight (the class :func:`identify` raises for an unknown error type)."""
@@ -215,8 +250,10 @@ def process_flight(
 
     Parameters
     ----------
-    path : str or Path
-        Log file (any format :func:`fdtool.read` knows), folder or glob of one flight.
+    path : str or Path, or a list of them
+        Log file (any format :func:`fdtool.read` knows), folder or glob of one flight; or
+        several files analysed together, each its own record (:func:`fdtool.io.read_records`;
+        each record is then one segment unless ``settings.maneuvers.segments`` says otherwise).
     aircraft : AircraftConfig or path
         Aircraft config (geometry, mass, channel map).
     settings : Settings, optional
@@ -253,19 +290,27 @@ def process_flight(
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
+        if isinstance(path, (list, tuple)):
+            paths = [Path(p) for p in path]
+            if len(paths) == 1:
+                path = paths[0]
+            else:
+                return _process_flight(paths[0], aircraft, settings or Settings(), out_dir, dest, overwrite,
+                                       command_line, stop_after, records=paths)
         return _process_flight(Path(path), aircraft, settings or Settings(), out_dir, dest, overwrite,
                                command_line, stop_after)
 
 
 def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings: Settings,
                     out_dir: str | Path | None, dest: str | Path | None, overwrite: bool, command_line: str,
-                    stop_after: str) -> FlightOutcome:
+                    stop_after: str, records: Sequence[Path] = ()) -> FlightOutcome:
     """:func:`process_flight` (its BLAS thread limit set): the stages, one after the other."""
     from .report import write_flight_outputs, write_outcome
     from .report.schedule import FlightJobs
     from .report.truth import load_truth
 
     rec = _Record(flight_id_of(path))
+    name = _input_name(list(records) if records else path)  # the input as the messages name it
     t_all = time.perf_counter()
     upto = STAGES.index(stop_after)
     prov: dict[str, Any] = {"settings_hash": settings.hash()}
@@ -280,9 +325,15 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         # what the input is (file, folder of topic files, glob) is settled before it is hashed or
         # read: a named pipe or a device would hang both
         with rec.step("input"):
-            prov["input_sha256"] = input_sha256(path)
+            if records:
+                import hashlib
+
+                digests = [input_sha256(p) for p in records]
+                prov["input_sha256"] = hashlib.sha256("".join(digests).encode()).hexdigest()
+            else:
+                prov["input_sha256"] = input_sha256(path)
         with rec.step("read"):
-            raw = read(path)
+            raw = read_records(records) if records else read(path)
         # the id may come from inside the file: it becomes a folder name only once made safe
         rec.flight_id = safe_flight_id(raw.flight_id or rec.flight_id)
         folder = None
@@ -298,9 +349,10 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
         # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
         # without them (on the ranges given, or the whole flight)
-        flight, rate = prepare_flight(raw, ac, settings, path, rec, required=required_channels(ac, settings, stop_after),
+        required = stage_channels(stop_after, ac, settings)
+        flight, rate = prepare_flight(raw, ac, settings, name, rec, required=required,
                                       need_controls=stop_after != "compat",
-                                      wanted=wanted_channels(ac, settings, stop_after),
+                                      wanted=wanted_channels(ac, settings, stop_after) if required else (),
                                       logged_only=COMPAT_INPUTS if stop_after == "compat" else ())
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)
@@ -318,7 +370,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
                 low = sum("not_wingborne" in (s.evidence or {}) for s in segments)
                 why = f", {low} of them below the wing-borne airspeed" if low else ""
                 raise EstimationError(
-                    f"{path}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
+                    f"{name}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
             derived_inputs = [c for c in COMPAT_INPUTS if c in flight and flight[c].meta.get("derived")]
             if derived_inputs and stop_after != "compat" and settings.compat.enabled:
@@ -339,13 +391,13 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
                 results = estimate(flight, ac, usable, settings.estimation,
                                    on_result=jobs.fitted if jobs is not None else None)
             if not results:
-                raise EstimationError(f"{path}: the estimator returned no model for the {len(usable)} maneuver(s)")
+                raise EstimationError(f"{name}: the estimator returned no model for the {len(usable)} maneuver(s)")
             for r in results:
                 rec.warnings.extend(f"{r.model} ({r.method}): {w}" for w in r.warnings)
 
         def outcome(**kw: Any) -> FlightOutcome:
             return FlightOutcome(
-                flight_id=rec.flight_id, input_path=str(path), status="ok", warnings=unique_warnings(rec.warnings),
+                flight_id=rec.flight_id, input_path=name, status="ok", warnings=unique_warnings(rec.warnings),
                 timings=dict(rec.timings), command_line=command_line, results=tuple(results),
                 segments=tuple(segments), compat=compat, flight=flight, last_stage=stop_after,
                 summary=_summary(logged, flight, segments, usable, results, rate), **prov, **kw)
@@ -368,7 +420,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
     except (FdtoolError, OSError) as e:
         if isinstance(e, OSError) and not isinstance(e, FdtoolError):
             # the disk, not the analysis: writing the results (full, read-only) or reading the log
-            e = (OutputError if rec.stage in ("output", "report") else ReaderError)(os_error(e, str(path)))
+            e = (OutputError if rec.stage in ("output", "report") else ReaderError)(os_error(e, name))
         error, error_type = one_line(e), type(e).__name__
     except Exception as e:  # a bug in a stage: isolate it to this flight, but say it is one
         tb = traceback.extract_tb(e.__traceback__)
@@ -382,7 +434,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             lock.release()
     rec.timings["total"] = time.perf_counter() - t_all
     log.debug("%s: failed in %s: %s", rec.flight_id, rec.stage, error)
-    return FlightOutcome(flight_id=rec.flight_id, input_path=str(path), status="failed", error=error,
+    return FlightOutcome(flight_id=rec.flight_id, input_path=name, status="failed", error=error,
                          error_type=error_type, stage=rec.stage, warnings=unique_warnings(rec.warnings),
                          timings=dict(rec.timings), command_line=command_line, segments=tuple(segments),
                          last_stage=stop_after, **prov)
@@ -501,11 +553,16 @@ def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Setti
         All segments, and the usable ones.
     """
     ranges = list(settings.maneuvers.segments)
+    if not ranges and record_ranges(flight):
+        # several files analysed together: each record is one segment (nothing fitted across a boundary)
+        ranges = record_ranges(flight)
+        (rec or _Record(flight.flight_id)).note("maneuvers", f"{len(ranges)} records: each is one segment")
     if not ranges and not any(c in flight for c in CONTROLS):
         ranges = [(flight.t_start, flight.t_end)]
         (rec or _Record(flight.flight_id)).note("maneuvers", "no control channel: the whole flight is one range")
     if ranges:
-        segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers))
+        segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers,
+                                        axes=settings.maneuvers.segment_axes))
         return segments, segments
     segments = wingborne(list(detect_maneuvers(flight, aircraft, settings.maneuvers)), flight, aircraft, rec)
     return segments, [s for s in segments if s.rating != "poor"]
@@ -586,6 +643,11 @@ def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Se
     return compat, flight
 
 
+def _input_name(path: Path | Sequence[Path]) -> str:
+    """The input as one string: the path, or the record files joined by spaces."""
+    return " ".join(map(str, path)) if isinstance(path, (list, tuple)) else str(path)
+
+
 def _prefixed(stage: str, message: Any) -> str:
     """``"<stage>: <message>"``, without doubling a prefix the message already has."""
     m = " ".join(str(message).split())
@@ -607,6 +669,8 @@ def _summary(raw: _Logged, flight: FlightData, segments: Sequence[Segment], usab
         "maneuvers": len(segments),
         "maneuvers_used": len(usable),
         "models": [f"{r.model} ({r.method})" for r in results],
+        # which segment each model used, and why (nothing dropped silently)
+        "segment_use": {f"{r.model} ({r.method})": list((r.extra or {}).get("segment_use") or ()) for r in results},
         "start_time_ns": raw.meta.get("start_time_ns"),
     }
     # mean flight condition over the maneuvers used: what campaign plots put on the x axis
@@ -687,4 +751,4 @@ def error_of(outcome: FlightOutcome) -> FdtoolError:
 __all__ = ["FlightOutcome", "INPUT_ERRORS", "MAX_ANALYSIS_SAMPLES", "PipelineError", "SCALE_PLAUSIBLE", "STAGES",
            "CL_WINGBORNE", "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
            "error_of", "estimate_history", "find_maneuvers", "flight_id_of", "identify", "implausible_corrections",
-           "merge_ranges", "prepare_flight", "process_flight", "wingborne"]
+           "merge_ranges", "prepare_flight", "process_flight", "stage_channels", "wingborne"]
