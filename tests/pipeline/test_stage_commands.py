@@ -110,7 +110,8 @@ def test_estimate_of_several_files_takes_each_as_a_segment(files: tuple[Path, Pa
 
 def test_state_space_rows_need_only_their_channels() -> None:
     from fdtool.aircraft import AircraftConfig
-    from fdtool.pipeline import STAGE_CHANNELS, stage_channels
+    from fdtool.pipeline import stage_channels
+    from fdtool.requirements import required_channels
     from fdtool.settings import Settings
 
     ac = AircraftConfig.from_dict({
@@ -118,7 +119,9 @@ def test_state_space_rows_need_only_their_channels() -> None:
         "mass": {"mass_kg": 1.0, "Ixx_kgm2": 1.0, "Iyy_kgm2": 1.0, "Izz_kgm2": 1.0},
         "models": {"Z": {"output": "az", "regressors": ["w", "q", "de"], "intercept": False},
                    "M": {"output": "q_dot", "regressors": ["w", "q", "de"], "intercept": False}}})
-    assert stage_channels("estimate", ac, Settings()) == ("az", "w", "q", "de")
-    assert stage_channels("maneuvers", ac, Settings()) == STAGE_CHANNELS["maneuvers"]
+    assert tuple(stage_channels("estimate", ac, Settings())) == ("az", "w", "q", "de")
+    assert stage_channels("maneuvers", ac, Settings()) == {}
     mixed = Settings.from_dict({"estimation": {"models": ["Z", "Cm"]}})
-    assert stage_channels("estimate", ac, mixed) == STAGE_CHANNELS["estimate"]  # a coefficient model needs all
+    # a coefficient model needs what the models and compat need
+    assert stage_channels("estimate", ac, mixed) == required_channels(ac, mixed, "estimate")
+    assert {"p", "q", "r", "V"} <= set(stage_channels("estimate", ac, mixed))
