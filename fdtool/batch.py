@@ -149,6 +149,17 @@ def _lost(path: Path, failure: JobFailed, settings_hash: str, ac: AircraftConfig
                          command_line=command_line)
 
 
+def _not_run(path: str, problems: dict[str, str], settings: Settings, ac: AircraftConfig,
+             command_line: str) -> FlightOutcome:
+    """The outcome of an input not analysed because it, or another input, cannot be had."""
+    from .errors import ReaderError
+
+    error = problems.get(path) or f"{path}: not analysed: {len(problems)} other input(s) missing ({', '.join(problems)})"
+    return FlightOutcome(flight_id=flight_id_of(path), input_path=path, status="failed", error=error,
+                         error_type=ReaderError.__name__, stage="input", settings_hash=settings.hash(),
+                         aircraft=ac.name, aircraft_sha256=aircraft_hash(ac), command_line=command_line)
+
+
 def run_batch(
     inputs: Sequence[str | Path],
     aircraft: AircraftConfig | str | Path,
@@ -163,14 +174,17 @@ def run_batch(
     campaign: bool = True,
     timeout_s: float | None = None,
     command_line: str = "",
+    flight_per_file: bool | None = None,
 ) -> BatchResult:
     """Identify many flights, one isolated job each, and write the campaign summary.
 
     Parameters
     ----------
     inputs : sequence of path
-        Log files (or folders of topic files, each one flight).  Two inputs with the
-        same flight id are a usage error.
+        Log files, folders and glob patterns: :func:`fdtool.io.inputs.flight_inputs` says which
+        flights they stand for (a folder of CSV topic files sharing one clock is one flight,
+        another folder a folder of flights), and checks every one exists before any flight
+        starts.  Two inputs with the same flight id are a usage error.
     aircraft : AircraftConfig or path
         Aircraft config for all flights.
     settings : Settings, optional
@@ -197,6 +211,8 @@ def run_batch(
         (local executor; the flights then always run in worker processes).
     command_line : str
         Recorded in each ``outcome.json``.
+    flight_per_file : bool, optional
+        For folders: None the folder rule, True each file a flight, False each folder one flight.
 
     Progress goes to the ``fdtool.batch`` logger, one INFO line per finished flight
     ("[3/20] f4_003: ok (2.1 s)"); flights run in this process also log their stages
@@ -210,6 +226,11 @@ def run_batch(
     ------
     ConfigError
         No inputs, two inputs of one flight id, bad executor options.
+    ReaderError
+        A folder of flights that cannot be split (:func:`fdtool.io.inputs.flight_inputs`).
+
+    An input that does not exist or a glob matching nothing is found before any flight: every
+    input then fails on its input (``exit_code`` 2) and nothing is analysed or written.
     OutputError
         ``out_dir`` cannot be created or written (read-only, full, permission denied).
     """
@@ -220,9 +241,16 @@ def run_batch(
     settings = (settings or Settings()).validate()
     ac = load_aircraft(aircraft)
     out_root = Path(out_dir)
-    paths = [Path(p) for p in inputs]
-    if not paths:
+    from .io.inputs import flight_inputs, missing_inputs
+
+    if not inputs:
         raise ConfigError("no input files given")
+    problems = dict(missing_inputs(list(inputs)))
+    if problems:
+        # found before any work: every input fails on its input (exit status 2), nothing is analysed
+        return BatchResult(tuple(_not_run(str(p), problems, settings, ac, command_line) for p in inputs),
+                           out_dir=str(out_root))
+    paths = flight_inputs(list(inputs), flight_per_file)
     ids: dict[str, Path] = {}
     for p in paths:
         fid = flight_id_of(p)

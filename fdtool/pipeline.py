@@ -32,7 +32,7 @@ import traceback
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Sequence
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .channels import apply_mapping
@@ -45,11 +45,12 @@ from .io import input_sha256, read, read_records
 from .io.records import record_ranges
 from .atomic import FolderLock, atomic_directory, check_writable
 from .kinematics import reconstruct
-from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
 from .maneuvers import detect_maneuvers, manual_segments
 from .outcome import INPUT_ERRORS, FlightOutcome, aircraft_hash, flight_id_of, one_line, unique_warnings
 from .outputs import flight_folder, safe_flight_id
 from .settings import Settings
+from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
+from .requirements import derivation_groups, required_channels, wanted_channels
 from .verdict import judge
 from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
@@ -68,15 +69,9 @@ SCALE_PLAUSIBLE = (0.8, 1.25)
 
 _RATING_ORDER = {"good": 0, "usable": 1, "poor": 2}
 
-#: canonical channels a run needs, by its last stage: maneuver detection uses what there is, the
-#: kinematic reconstruction needs its inputs (rates and specific forces), identification all of
-#: :data:`~fdtool.vocabulary.REQUIRED_CHANNELS`
-STAGE_CHANNELS: dict[str, tuple[str, ...]] = {"maneuvers": (), "compat": COMPAT_INPUTS,
-                                              "estimate": REQUIRED_CHANNELS, "report": REQUIRED_CHANNELS}
-
-
-def stage_channels(stop_after: str, aircraft: AircraftConfig, settings: Settings) -> tuple[str, ...]:
-    """The channels a run up to ``stop_after`` needs (:data:`STAGE_CHANNELS`), except that
+def stage_channels(stop_after: str, aircraft: AircraftConfig, settings: Settings) -> dict[str, tuple[str, ...]]:
+    """The channels a run up to ``stop_after`` needs, each with what needs it
+    (:func:`fdtool.requirements.required_channels`), except that
 
     * a run whose methods are all model-based (``oe``, ``fdoe``, ``tf``) needs only what its dynamic
       model reads, which the fit checks naming the channel (an HFB-320 longitudinal log has no ``p``);
@@ -85,24 +80,27 @@ def stage_channels(stop_after: str, aircraft: AircraftConfig, settings: Settings
     """
     from .estimation.model_api import MODEL_METHODS
 
-    base = STAGE_CHANNELS[stop_after]
     if stop_after not in ("estimate", "report"):
-        return base
+        return required_channels(aircraft, settings, stop_after)
     if all(m in MODEL_METHODS for m in settings.estimation.methods):
-        return ()
+        return {}
     from .estimation.models import resolve_models, state_row_channels
 
     try:
         specs = resolve_models(settings.estimation.models, aircraft.extra, (), aircraft.path or aircraft.name)
     except FdtoolError:
-        return base  # the estimate stage reports the bad model with its own message
+        specs = []  # the estimate stage reports the bad model with its own message
     explicit = bool(settings.estimation.models) or bool((aircraft.extra or {}).get("models"))
     if not explicit or not specs or any(sp.form != "state_space" for sp in specs):
-        return base
-    need: list[str] = []
+        try:
+            return required_channels(aircraft, settings, stop_after)
+        except FdtoolError:
+            return required_channels(aircraft, settings, "compat") if settings.compat.enabled else {}
+    need: dict[str, tuple[str, ...]] = {}
     for sp in specs:
-        need += [c for c in state_row_channels(sp) if c not in need]
-    return tuple(need)
+        for c in state_row_channels(sp):
+            need.setdefault(c, (f"model {sp.name} (state-space row)",))
+    return need
 
 
 class PipelineError(FdtoolError):
@@ -364,8 +362,11 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
         # the controls are needed to find maneuvers and to estimate; a compatibility check alone can do
         # without them (on the ranges given, or the whole flight)
-        flight, rate = prepare_flight(raw, ac, settings, name, rec, required=stage_channels(stop_after, ac, settings),
-                                      need_controls=stop_after != "compat")
+        required = stage_channels(stop_after, ac, settings)
+        flight, rate = prepare_flight(raw, ac, settings, name, rec, required=required,
+                                      need_controls=stop_after != "compat",
+                                      wanted=wanted_channels(ac, settings, stop_after) if required else (),
+                                      logged_only=COMPAT_INPUTS if stop_after == "compat" else ())
         # the log as read is not needed any more: free it (an hour at 100 Hz is gigabytes, and the
         # report's forked workers would carry it)
         logged = _Logged(meta=dict(raw.meta), n_channels=len(raw))
@@ -379,10 +380,17 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
         compat = None
         if upto >= STAGES.index("compat"):
             if not usable:
+                low = sum("not_wingborne" in (s.evidence or {}) for s in segments)
+                why = f", {low} of them below the wing-borne airspeed" if low else ""
                 raise EstimationError(
-                    f"{name}: no usable maneuver found ({len(segments)} segment(s), all rated poor); "
+                    f"{name}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
-            if settings.compat.enabled or stop_after == "compat":
+            derived_inputs = [c for c in COMPAT_INPUTS if c in flight and flight[c].meta.get("derived")]
+            if derived_inputs and stop_after != "compat" and settings.compat.enabled:
+                # rates and accelerations made from the attitude and position cannot test their consistency
+                rec.note("compat", f"skipped: its inputs {', '.join(derived_inputs)} are derived from the attitude and "
+                                   f"position it would check against")
+            elif settings.compat.enabled or stop_after == "compat":
                 with rec.step("compat"):
                     compat, flight = check_compatibility(flight, ac, usable, settings, rec)
 
@@ -453,11 +461,26 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
 
 
 def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings, where: str | Path,
-                   rec: _Record | None = None, required: Sequence[str] = REQUIRED_CHANNELS,
-                   need_controls: bool = True) -> tuple[FlightData, float]:
+                   rec: _Record | None = None, required: Mapping[str, Sequence[str]] | Sequence[str] | None = None,
+                   need_controls: bool = True, wanted: Sequence[str] | None = None,
+                   logged_only: Sequence[str] = ()) -> tuple[FlightData, float]:
     """The flight as every later stage sees it: mapped to canonical SI channels (``required`` ones
-    must be there), its controls checked (:func:`check_controls`, unless ``need_controls`` is
-    false), resampled at :func:`analysis_rate` onto one uniform time base.
+    must be there or be derivable), its controls checked (:func:`check_controls`, unless
+    ``need_controls`` is false), resampled at :func:`analysis_rate` onto one uniform time base, and
+    the needed channels the log lacks derived (:func:`fdtool.derive.derive_kinematics`: rates from
+    the attitude, specific forces from position or velocity, air data from the ground velocity).
+
+    Parameters
+    ----------
+    required : mapping or sequence of str, optional
+        Channels needed (with what needs them, :func:`fdtool.requirements.required_channels`);
+        by default those of a whole ``identify`` run.
+    wanted : sequence of str, optional
+        Channels derived when missing and derivable, not an error when not
+        (:func:`fdtool.requirements.wanted_channels`; by default those of an ``identify`` run).
+    logged_only : sequence of str
+        Required channels that must be logged, not derived (``fdtool compat``: rates derived from
+        the attitude cannot test the attitude).
 
     Returns
     -------
@@ -467,13 +490,25 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
     Raises
     ------
     MappingError
-        A required channel or every control is missing.
+        A required channel can be neither mapped nor derived (the message names the map entry's
+        missing source and the nearest names in the log), or every control is missing.
     ReaderError
         The flight would be more than :data:`MAX_ANALYSIS_SAMPLES` samples (a broken time column).
     """
+    from .channels import check_required
+    from .derive import DERIVATIONS, derivable, derive_kinematics
+
     rec = rec or _Record(raw.flight_id)
+    if required is None:
+        required = required_channels(aircraft, settings)
+    if wanted is None:
+        wanted = list(wanted_channels(aircraft, settings))
+    reasons = dict(required) if isinstance(required, Mapping) else {r: () for r in required}
     with rec.step("mapping"):
-        mapped = apply_mapping(raw, aircraft, required=tuple(required))
+        mapped = apply_mapping(raw, aircraft)
+        check_required(mapped.names, raw, aircraft, reasons, derivable=derivable(mapped.names) - set(logged_only),
+                       reasons=reasons,
+                       derive_from={c: needs for made, needs in reversed(DERIVATIONS.values()) for c in made})
         if need_controls:
             check_controls(mapped, where)
         rate = analysis_rate(mapped, settings)
@@ -484,7 +519,43 @@ def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings
                               f"(a bad time stamp?) or lower resample.rate_hz")
     with rec.step("resample"):
         flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
+    groups = derivation_groups(flight.names, list(reasons) + list(wanted))
+    if groups:
+        # each derivation's bandwidth and noise is a DataQualityWarning (kept in the outcome) and
+        # its provenance a ``derive`` step in the channel history
+        with rec.step("derive"):
+            flight, _ = derive_kinematics(flight, groups)
+    if "V" in reasons and not any(c in flight for c in ("qbar", "rho")):
+        flight = _nominal_density(flight, aircraft, where, rec)
     return flight, rate
+
+
+def _nominal_density(flight: FlightData, aircraft: AircraftConfig, where: str | Path, rec: _Record) -> FlightData:
+    """The flight with a constant air density from the config (``flight_condition.rho_kgm3``, else the ISA
+    density at ``flight_condition.altitude_m``): the coefficients need q̄ = ρV²/2 and the log has no ρ, h or q̄.
+
+    Raises
+    ------
+    MappingError
+        The config gives neither (the message says which keys would do).
+    """
+    import numpy as np
+
+    from .atmosphere import density
+    from .flight import Channel, ProcessingStep
+
+    fc = aircraft.flight_condition
+    if "rho_kgm3" in fc:
+        rho, how = float(fc["rho_kgm3"]), "flight_condition.rho_kgm3"
+    elif "altitude_m" in fc:
+        rho, how = float(density(np.array([float(fc["altitude_m"])]))[0]), "ISA at flight_condition.altitude_m"
+    else:
+        raise MappingError(f"{where}: the coefficients need the dynamic pressure, and the log has no qbar, rho or h "
+                           f"channel: map one, or give flight_condition.rho_kgm3 (or altitude_m) in the aircraft config")
+    rec.note("mapping", f"no qbar, rho or h logged: constant air density {rho:.4g} kg/m^3 from {how}")
+    ch = Channel("rho", flight.time, np.full(flight.time.size, rho), "kg/m^3", source=f"config({how})",
+                 source_unit="kg/m^3")
+    return flight.with_channels([ch], ProcessingStep("nominal_density", {"rho_kgm3": rho, "from": how}))
 
 
 def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Settings,
@@ -513,8 +584,53 @@ def find_maneuvers(flight: FlightData, aircraft: AircraftConfig, settings: Setti
         segments = list(manual_segments(ranges, flight, aircraft, settings.maneuvers,
                                         axes=settings.maneuvers.segment_axes))
         return segments, segments
-    segments = list(detect_maneuvers(flight, aircraft, settings.maneuvers))
+    segments = wingborne(list(detect_maneuvers(flight, aircraft, settings.maneuvers)), flight, aircraft, rec)
     return segments, [s for s in segments if s.rating != "poor"]
+
+
+#: lift coefficient the wing-borne test allows (a generous upper bound of an unflapped wing's C_L,max)
+CL_WINGBORNE = 2.0
+
+
+def wingborne(segments: Sequence[Segment], flight: FlightData, aircraft: AircraftConfig,
+              rec: _Record | None = None) -> list[Segment]:
+    """The detected maneuvers, those flown below the wing-borne airspeed rated poor.
+
+    Below ``V_wb = sqrt(2 m g / (ρ S C_L))`` with ``C_L`` = :data:`CL_WINGBORNE` the wing cannot
+    carry the weight: the aircraft is on the ground, hovering on rotors (a multicopter, a VTOL in
+    rotary-wing mode), or its airspeed is wrong.  Aerodynamic coefficients from such data are
+    meaningless (q̄ near zero divides them), so the maneuver is not used.  Manual ranges are the
+    user's and are not tested.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    if "V" not in flight or not segments:
+        return list(segments)
+    t, V = flight.time, flight.values("V")
+    rho = flight.values("rho") if "rho" in flight else np.full(t.size, 1.225)
+    out: list[Segment] = []
+    dropped = 0
+    for seg in segments:
+        i0, i1 = np.searchsorted(t, seg.t_start), np.searchsorted(t, seg.t_end, side="right")
+        if i1 - i0 < 2:
+            out.append(seg)
+            continue
+        v = float(np.mean(V[i0:i1]))
+        v_wb = float(np.sqrt(2.0 * aircraft.mass_kg * 9.80665 / (np.mean(rho[i0:i1]) * aircraft.wing_area_m2
+                                                                 * CL_WINGBORNE)))
+        if v < v_wb and seg.rating != "poor":
+            dropped += 1
+            ev = dict(seg.evidence or {})
+            ev["not_wingborne"] = f"mean V {v:.3g} m/s below the wing-borne {v_wb:.3g} m/s"
+            seg = dataclasses.replace(seg, rating="poor", evidence=ev)
+        out.append(seg)
+    if dropped:
+        (rec or _Record(flight.flight_id)).note(
+            "maneuvers", f"{dropped} maneuver(s) rated poor: flown below the wing-borne airspeed sqrt(2 m g / "
+                         f"(rho S CL)) with CL = {CL_WINGBORNE:g} (on the ground, hovering, or a wrong airspeed)")
+    return out
 
 
 def check_compatibility(flight: FlightData, aircraft: AircraftConfig, usable: Sequence[Segment], settings: Settings,
@@ -653,6 +769,6 @@ def error_of(outcome: FlightOutcome) -> FdtoolError:
 
 
 __all__ = ["FlightOutcome", "INPUT_ERRORS", "MAX_ANALYSIS_SAMPLES", "PipelineError", "SCALE_PLAUSIBLE", "STAGES",
-           "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
+           "CL_WINGBORNE", "aircraft_hash", "analysis_rate", "check_compatibility", "check_controls", "compat_segments",
            "error_of", "estimate_history", "find_maneuvers", "flight_id_of", "identify", "implausible_corrections",
-           "merge_ranges", "prepare_flight", "process_flight", "stage_channels"]
+           "merge_ranges", "prepare_flight", "process_flight", "stage_channels", "wingborne"]

@@ -16,9 +16,9 @@ import click
 
 from ..errors import ConfigError
 from ..outcome import flight_id_of
-from .options import (aircraft_option, build_settings, check_log, check_outputs, command_line, json_option,
-                      method_option, no_figures_option, out_option, overwrite_option, quiet_option, segment_option,
-                      set_option, settings_option, verdict_lines)
+from .options import (aircraft_option, build_settings, check_log, check_outputs, command_line, flight_per_file_option,
+                      json_option, method_option, no_figures_option, out_option, overwrite_option, quiet_option,
+                      segment_option, set_option, settings_option, verdict_lines)
 
 
 def echo_err(msg: str, quiet: bool = False) -> None:
@@ -61,6 +61,19 @@ def _refused(logs: Sequence[Path], out: str, overwrite: bool) -> list[Any]:
     return refused
 
 
+def _flights(logs: Sequence[Path], flight_per_file: bool | None) -> list[Path]:
+    """The flights the LOGS stand for (globs expanded, folders split by the folder rule of
+    :func:`fdtool.io.inputs.flight_inputs`), for the checks before any work; the LOGS as given
+    when they cannot be expanded (then the checks name each missing one)."""
+    from ..errors import FdtoolError
+    from ..io.inputs import flight_inputs
+
+    try:
+        return flight_inputs(list(logs), flight_per_file)
+    except FdtoolError:
+        return list(logs)
+
+
 def _derivatives(o: Any) -> list[dict[str, Any]]:
     """The flight's derivative table (``derivatives.csv``) as records, for ``--json``."""
     if o.status == "failed":
@@ -81,11 +94,12 @@ def _derivatives(o: Any) -> list[dict[str, Any]]:
 @click.option("--jobs", type=int, default=1, show_default=True, help="Flights in parallel (0 = one per CPU).")
 @overwrite_option
 @no_figures_option
+@flight_per_file_option
 @json_option
 @quiet_option
 def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file: str | None, method: str | None,
                  segment: tuple[tuple[float, float], ...], sets: tuple[str, ...], jobs: int, overwrite: bool,
-                 no_figures: bool, as_json: bool, quiet: bool) -> None:
+                 no_figures: bool, flight_per_file: bool | None, as_json: bool, quiet: bool) -> None:
     """Identify the derivatives of one or more flights and write tables, figures and report.html."""
     from ..aircraft import load_aircraft
     from ..batch import run_batch
@@ -99,7 +113,7 @@ def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file:
         raise ConfigError(f"--jobs {jobs}: must be 0 (one per CPU) or positive")
     # every log and results folder is checked before any flight is read: a typo in the last of ten
     # logs must not cost the nine analyses before it
-    refused = _refused(logs, out, overwrite)
+    refused = _refused(_flights(logs, flight_per_file), out, overwrite)
     if refused:
         if as_json:
             click.echo(dumps_json({"exit_code": 2, "flights": [o.to_dict() for o in refused]}), nl=False)
@@ -109,7 +123,7 @@ def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file:
         sys.exit(2)
     install(quiet=quiet or as_json)
     batch = run_batch(list(logs), ac, settings, out, jobs=jobs, resume=False, overwrite=overwrite, campaign=False,
-                      command_line=command_line("identify", logs))
+                      command_line=command_line("identify", logs), flight_per_file=flight_per_file)
     if as_json:
         click.echo(dumps_json({"exit_code": batch.exit_code,
                                "flights": [{**o.to_dict(), "derivatives": _derivatives(o)} for o in batch.outcomes]}),
