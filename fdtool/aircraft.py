@@ -50,6 +50,8 @@ from .channels import ChannelMap
 from .errors import ConfigError
 
 _KNOWN_SENSORS = ("alpha_vane", "beta_vane", "accelerometer", "gyro", "pitot", "gps", "imu")
+#: values of ``[sensors] air_data``: which air-data sensors the aircraft has
+AIR_DATA_SENSORS = ("auto", "vanes", "pitot", "none")
 
 
 @dataclass(frozen=True)
@@ -87,6 +89,11 @@ class AircraftConfig:
         CG in body axes relative to the reference point, m.
     sensors : mapping of str to Sensor
         Sensor mountings (``alpha_vane``, ``beta_vane``, ``accelerometer``...).
+    air_data : str
+        Air-data sensors the aircraft has (``[sensors] air_data = "..."``): ``auto``
+        (default: whatever the log holds), ``vanes`` (α/β vanes and pitot), ``pitot``
+        (pitot, no vanes: α and β are reconstructed from inertial velocity and wind) or
+        ``none`` (V too).
     channels : ChannelMap
         Channel map from log names to canonical channels.
     controls : mapping
@@ -116,6 +123,7 @@ class AircraftConfig:
     Ixz_kgm2: float = 0.0
     cg_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     sensors: Mapping[str, Sensor] = field(default_factory=dict)
+    air_data: str = "auto"
     channels: ChannelMap = field(default_factory=ChannelMap)
     controls: Mapping[str, str] = field(default_factory=dict)
     flight_condition: Mapping[str, float] = field(default_factory=dict)
@@ -194,7 +202,13 @@ class AircraftConfig:
         ac = table("aircraft")
         name = str(ac.get("name", Path(where).stem if where else "aircraft"))
         sensors = {}
+        air_data = "auto"
         for sname, s in table("sensors").items():
+            if sname == "air_data":  # which air-data sensors there are, not a mounting
+                if s not in AIR_DATA_SENSORS:
+                    raise ConfigError(f"{where}: sensors.air_data = {s!r}: use one of {', '.join(AIR_DATA_SENSORS)}")
+                air_data = str(s)
+                continue
             if not isinstance(s, Mapping):
                 raise ConfigError(f"{where}: [sensors.{sname}] must be a table")
             unknown = set(s) - {"position_m", "delay_s"}
@@ -227,6 +241,7 @@ class AircraftConfig:
             Ixz_kgm2=num("mass", "Ixz_kgm2", required=False, positive=False),
             cg_m=vec3(table("mass").get("cg_m", (0.0, 0.0, 0.0)), "mass.cg_m"),
             sensors=sensors,
+            air_data=air_data,
             channels=ChannelMap.from_dict(table("channels"), where),
             controls={str(k): str(v) for k, v in table("controls").items()},
             flight_condition=fc,
@@ -245,9 +260,11 @@ class AircraftConfig:
             "mass": {"mass_kg": self.mass_kg, "Ixx_kgm2": self.Ixx_kgm2, "Iyy_kgm2": self.Iyy_kgm2,
                      "Izz_kgm2": self.Izz_kgm2, "Ixz_kgm2": self.Ixz_kgm2, "cg_m": list(self.cg_m)},
         }
-        if self.sensors:
+        if self.sensors or self.air_data != "auto":
             d["sensors"] = {k: {"position_m": list(s.position_m), **({"delay_s": s.delay_s} if s.delay_s else {})}
                             for k, s in self.sensors.items()}
+            if self.air_data != "auto":
+                d["sensors"]["air_data"] = self.air_data
         if self.controls:
             d["controls"] = dict(self.controls)
         if self.flight_condition:

@@ -391,15 +391,21 @@ def apply_mapping(
             comps = VECTOR_GROUPS[name][0]
             t, vals, units = _aligned(flight, found, spec.method)
             x, y, z = (_convert(spec, v, u) for v, u in zip(vals, units))
+            # which source component (and sign) each canonical component is made from, so that the
+            # provenance names the field the values really come from (ENU north is the y field)
+            order, signs = (0, 1, 2), (1, 1, 1)
             if spec.frame in ("FLU",):
                 y, z = -y, -z
+                signs = (1, -1, -1)
             elif spec.frame == "ENU":
                 x, y, z = y, x, -z
-            for cname, v, src, su in zip(comps, (x, y, z), found, units):
+                order, signs = (1, 0, 2), (1, 1, -1)
+            for cname, v, k, sgn in zip(comps, (x, y, z), order, signs):
+                src, su = found[k], units[k]
                 si = canonical_unit(cname)
                 _check_dim(where, cname, spec.unit or su, si)
                 out[cname] = Channel(cname, t, v, si, source=src, source_unit=spec.unit or su,
-                                     meta={"frame": spec.frame})
+                                     meta={"frame": spec.frame, "sign": sgn})
             continue
         src = flight[found[0]]
         unit = spec.unit or src.unit

@@ -89,6 +89,53 @@ class CompatSettings:
         every maneuver adds its own initial states to the fit, and the cost grows
         faster than the data: on a one-hour flight with a maneuver a minute, all 60
         took 540 s.
+    preset : str
+        Kinematic-model preset (``fdtool.kinematics.presets``): ``""`` (none: the keys
+        below as given), ``"full"`` (six integrated states, every output, free initial
+        states: the default model), ``"sidpac_lon"``, ``"sidpac_lat"`` (SIDPAC's
+        ``compat_lon_demo`` / ``compat_lat_demo`` set-ups).  A preset fills every key
+        below (and ``estimate``) that is left at its default value.
+    outputs : tuple of str
+        Outputs fitted (``V alpha beta phi theta psi h vn ve vd``); empty = every one the
+        flight has.
+    measured_states : tuple of str
+        States taken from the measurements instead of integrated (``u v w`` from
+        ``V alpha beta``, ``phi theta psi`` from the attitude channels); needs the
+        ``ab3`` integrator.
+    initial_states : str
+        ``free`` (estimated per segment, the default) or ``fixed`` (held at the value
+        from the data).
+    initial_values : str
+        How the initial states are taken from the data: ``mean`` (mean of the first
+        0.1 s), ``first`` (first sample) or ``smoothed`` (SIDPAC's end-point smoothing:
+        low-pass at ``smooth_hz``, extrapolated to the first sample).
+    smooth_hz : float
+        Cut-off of the ``smoothed`` initial values, Hz.
+    scale_convention : str
+        What an output scale factor k multiplies: ``absolute`` (y = k·x + b),
+        ``first_sample`` (y = k·(x − x₀) + x₀ + b, x₀ the model output at the segment's
+        first sample: SIDPAC's) or ``trim`` (y = k·(x − x̄) + x̄ + b, x̄ the measured
+        mean over the segment).  k is reported with nominal 1 in every convention.
+    instrument_errors : str
+        ``shared`` (one value per flight, the default) or ``per_segment`` (each segment
+        its own, named ``q_bias[0]``, ``q_bias[1]``...).
+    integrator : str
+        ``auto`` (``quaternion`` unless states are measured, then ``ab3``),
+        ``quaternion`` (attitude quaternion and NED velocity, trapezoidal) or ``ab3``
+        (Euler-angle body-axis equations, third-order Adams–Bashforth started by two
+        second-order Runge–Kutta steps: SIDPAC's).
+    step_tol : float
+        The search ends when every step is below this many standard errors.
+    wind_model : str
+        Wind of the no-vane air-data reconstruction: ``constant`` or
+        ``piecewise_linear`` (slowly varying, knots every ``wind_knot_s``, merged
+        where the heading changes too little to tell the wind apart).
+    wind_knot_s : float
+        Knot spacing of the ``piecewise_linear`` wind, s.
+    recipe_names : tuple of (str, str)
+        A name for each parameter beside fdtool's, written to the ``recipe_name``
+        column (for reproductions of published analyses); in TOML an inline table
+        ``recipe_names = { ax_bias = "ax bias" }`` or a list of pairs.
     """
 
     enabled: bool = True
@@ -101,6 +148,19 @@ class CompatSettings:
     confidence: float = 0.95
     cov_type: str = "colored"
     max_segments: int = 12
+    preset: str = ""
+    outputs: tuple[str, ...] = ()
+    measured_states: tuple[str, ...] = ()
+    initial_states: str = "free"
+    initial_values: str = "mean"
+    smooth_hz: float = 2.0
+    scale_convention: str = "absolute"
+    instrument_errors: str = "shared"
+    integrator: str = "auto"
+    step_tol: float = 0.01
+    wind_model: str = "constant"
+    wind_knot_s: float = 30.0
+    recipe_names: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -347,6 +407,8 @@ def _coerce(value: Any, tp: Any, where: str, key: str) -> Any:
                 raise TypeError
             return value
         if origin is tuple:
+            if isinstance(value, Mapping):  # a TOML table for a tuple of (key, value) pairs
+                value = list(value.items())
             if isinstance(value, str) or not hasattr(value, "__iter__"):
                 value = [value]
             items = list(value)

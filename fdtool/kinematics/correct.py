@@ -13,11 +13,31 @@ import numpy as np
 from ..aircraft import AircraftConfig
 from ..flight import FlightData, ProcessingStep
 from . import equations as eq
-from .compat_model import _accel_pos, _deriv, _sensor_pos
-from .compat_setup import AIR, ATT
+from .parameters import AIR, ATT, split_segment
+from .sensors import accelerometer_position, sensor_position, smoothed_derivative
+
+
+def per_sample(est: dict[str, float], name: str, default: float, t: np.ndarray,
+               segments: list[list[float]] | None) -> np.ndarray | float:
+    """Value of parameter ``name`` at every sample: shared, or per segment (``name[s]``) inside segment s.
+
+    Outside every segment a per-segment parameter takes the mean of its segments' values.
+    """
+    if name in est:
+        return est[name]
+    vals = {seg: v for n, v in est.items() for base, seg in [split_segment(n)] if base == name and seg >= 0}
+    if not vals or not segments:
+        return default
+    out = np.full(t.size, float(np.mean(list(vals.values()))))
+    for seg, v in vals.items():
+        a, b = segments[seg]
+        out[(t >= a - 1e-9) & (t <= b + 1e-9)] = v
+    return out
+
 
 def correct_flight(flight: FlightData, est: dict[str, float], aircraft: AircraftConfig | None,
-                   pqr_dot: np.ndarray | None = None, step_params: dict[str, Any] | None = None) -> FlightData:
+                   pqr_dot: np.ndarray | None = None, step_params: dict[str, Any] | None = None,
+                   segments: list[list[float]] | None = None) -> FlightData:
     """Remove estimated instrument errors from a flight.
 
     Parameters
@@ -33,6 +53,9 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
         Angular accelerations, rad/s² (smoothed derivative of the rates by default).
     step_params : dict, optional
         Extra entries of the ``compat`` processing step.
+    segments : list of [t_start, t_end], optional
+        Segment time ranges (s) of per-segment parameters (``q_bias[1]`` applies inside
+        segment 1; outside all segments the mean over the segments is applied).
 
     Returns
     -------
@@ -44,13 +67,17 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
     t = flight.time
     dt = flight.dt
     new: dict[str, np.ndarray] = {}
+
+    def val(name: str, default: float) -> np.ndarray | float:
+        return per_sample(est, name, default, t, segments)
+
     for c in ("p", "q", "r", "ax", "ay", "az"):
         if c in flight:
-            new[c] = (flight.values(c) - est.get(f"{c}_bias", 0.0)) / est.get(f"{c}_scale", 1.0)
+            new[c] = (flight.values(c) - val(f"{c}_bias", 0.0)) / val(f"{c}_scale", 1.0)
     for c in AIR + ATT:
         if c in flight:
-            x = (flight.values(c) - est.get(f"{c}_bias", 0.0)) / est.get(f"{c}_scale", 1.0)
-            tau = est.get(f"{c}_delay", 0.0)
+            x = (flight.values(c) - val(f"{c}_bias", 0.0)) / val(f"{c}_scale", 1.0)
+            tau = float(np.mean(val(f"{c}_delay", 0.0)))
             if tau:
                 x = np.interp(t + tau, t, x)
             new[c] = x
@@ -58,7 +85,7 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
     vanes_done = acc_done = False
     if all(c in new for c in ("p", "q", "r")):
         w = np.stack([new["p"], new["q"], new["r"]])
-        ra, rb, rp = (_sensor_pos(aircraft, n) for n in ("alpha_vane", "beta_vane", "pitot"))
+        ra, rb, rp = (sensor_position(aircraft, n) for n in ("alpha_vane", "beta_vane", "pitot"))
         have = [c for c in ("alpha", "beta") if c in new]
         if "V" in new and have and (np.any(ra) or np.any(rb) or np.any(rp)):
             # the CG air data that the pitot and vanes would read as measured: fixed-point
@@ -77,9 +104,9 @@ def correct_flight(flight: FlightData, est: dict[str, float], aircraft: Aircraft
             if "beta" in new:
                 new["beta"] = bc
             vanes_done = True
-        ra_acc = _accel_pos(aircraft)
+        ra_acc = accelerometer_position(aircraft)
         if all(c in new for c in ("ax", "ay", "az")) and np.any(ra_acc):
-            wd = pqr_dot if pqr_dot is not None else np.stack([_deriv(x, dt) for x in w])
+            wd = pqr_dot if pqr_dot is not None else np.stack([smoothed_derivative(x, dt) for x in w])
             a = eq.accel_to_cg(np.stack([new["ax"], new["ay"], new["az"]]), w, wd, ra_acc)
             new["ax"], new["ay"], new["az"] = a
             acc_done = True

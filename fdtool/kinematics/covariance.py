@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+
 def colored_middle(E: list[np.ndarray], S: list[np.ndarray], rinv: np.ndarray, free: list[int],
                     mask: list[np.ndarray]) -> tuple[np.ndarray, int]:
     """Σᵢ Σⱼ Sᵢᵀ R⁻¹ R̂ᵥᵥ(i−j) R⁻¹ Sⱼ over segments, with tapered correlations; returns (matrix, max lag)."""
@@ -24,17 +25,7 @@ def colored_middle(E: list[np.ndarray], S: list[np.ndarray], rinv: np.ndarray, f
         e = np.where(mk, e, 0.0)
         n, m = e.shape
         A = s[:, :, free] * rinv[None, :, None]  # (n, m, P)
-        thr = 2.0 / math.sqrt(n)
-        L = 1
-        for k in range(m):
-            ek = e[:, k] - e[:, k].mean()
-            c = np.correlate(ek, ek, "full")[n - 1:] if n < 2000 else acf_fft(ek)
-            rho = c / c[0] if c[0] > 0 else np.zeros_like(c)
-            below = np.flatnonzero(np.abs(rho[1:]) < thr)
-            L = max(L, int(below[0]) + 1 if below.size else n // 4)
-        # twice the first crossing captures the tail of the correlation; at least a twentieth of
-        # the record so that slow correlations are not missed, at most a quarter (estimate noise)
-        L = int(min(max(2 * L, n // 20, 1), max(n // 4, 1)))
+        L = correlation_lag(e)
         lag_max = max(lag_max, L)
         taper = 1.0 - np.arange(L + 1) / (L + 1)
         taus = np.arange(-L, L + 1)
@@ -60,7 +51,63 @@ def colored_middle(E: list[np.ndarray], S: list[np.ndarray], rinv: np.ndarray, f
     return 0.5 * (mid + mid.T), lag_max
 
 
+def first_crossing(e: np.ndarray) -> int:
+    """Lag (samples) at which the autocorrelation of ``e`` first drops inside ±2/√n; n//4 if it never does."""
+    n = e.size
+    ek = e - e.mean()
+    c = np.correlate(ek, ek, "full")[n - 1:] if n < 2000 else acf_fft(ek)
+    rho = c / c[0] if c[0] > 0 else np.zeros_like(c)
+    below = np.flatnonzero(np.abs(rho[1:]) < 2.0 / math.sqrt(n))
+    return int(below[0]) + 1 if below.size else n // 4
+
+
+def correlation_lag(e: np.ndarray) -> int:
+    """Truncation lag (samples) of the tapered residual correlations for residual columns ``e`` (n, m).
+
+    Twice the first crossing of ±2/√n (the longest over the columns) captures the tail
+    of the correlation; at least a twentieth of the record so that slow correlations are
+    not missed, at most a quarter (the correlation estimates get noisy beyond).
+    """
+    e = e.reshape(e.shape[0], -1)
+    n = e.shape[0]
+    L = max([1] + [first_crossing(e[:, k]) for k in range(e.shape[1])])
+    return int(min(max(2 * L, n // 20, 1), max(n // 4, 1)))
+
+
+def sandwich_cov(J: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, int]:
+    """Least-squares covariance with Bartlett-tapered coloured residuals.
+
+    ``(JᵀJ)⁻¹ Jᵀ Ω J (JᵀJ)⁻¹`` for the model ``y = J θ + e`` with Ω the tapered residual
+    autocovariance up to :func:`correlation_lag` (Newey–West form).
+
+    Parameters
+    ----------
+    J : array, shape (n, P)
+        Sensitivities of the residuals' model part.
+    e : array, shape (n,)
+        Residuals.
+
+    Returns
+    -------
+    cov : array, shape (P, P)
+        Parameter covariance, in (unit of e / unit of J)².
+    lag : int
+        Truncation lag used, samples.
+    """
+    n = e.size
+    L = correlation_lag(e[:, None])
+    JtJi = np.linalg.pinv(J.T @ J)
+    mid = np.zeros((J.shape[1], J.shape[1]))
+    e = e - e.mean()
+    for tau in range(L + 1):
+        r = float(np.dot(e[: n - tau], e[tau:])) / n * (1.0 - tau / (L + 1))
+        blk = J[: n - tau].T @ J[tau:]
+        mid += r * (blk if tau == 0 else blk + blk.T)
+    return JtJi @ mid @ JtJi, L
+
+
 def acf_fft(x: np.ndarray) -> np.ndarray:
+    """Autocovariance sums Σᵢ xᵢ xᵢ₊ₖ for k = 0..n−1, by FFT (zero-padded, no wrap-around)."""
     n = x.size
     nfft = 1 << int(math.ceil(math.log2(2 * n)))
     f = np.fft.rfft(x, nfft)
@@ -119,7 +166,7 @@ def input_noise_cov(model: Any, th: np.ndarray, free: list[int], Sm: list[np.nda
     rng = np.random.default_rng(20240601)
     K = N_NOISE
     g = np.zeros((P, K))
-    for s, (i0, i1, _, _) in enumerate(model.segs):
+    for s, (i0, i1) in enumerate(model.segs):
         n = i1 - i0
         noise = rng.standard_normal((6, n, K)) * sig[:, None, None]
         cols = np.repeat(th[:, None], K, axis=1)

@@ -13,6 +13,8 @@ Klein & Morelli (2006) §10.2; Jategaonkar (2015) Ch. 10.
 
 from __future__ import annotations
 
+from typing import Mapping
+
 import numpy as np
 
 #: standard gravity, m/s²
@@ -373,3 +375,118 @@ def integrate(
     psi = psi + 2 * np.pi * np.round((x0[5] - psi[0]) / (2 * np.pi))
     out = np.stack([uvw[0], uvw[1], uvw[2], phi, theta, psi, h])  # (7, n, B)
     return out[:, :, 0] if squeeze else out
+
+
+def state_rates(x: np.ndarray, pqr: np.ndarray, accel: np.ndarray, g: float = G0) -> np.ndarray:
+    """Time derivative of the Euler-angle kinematic state (seed 002 eqs. 1.4–1.9 and ḣ).
+
+    Parameters
+    ----------
+    x : array, shape (7, ...)
+        u, v, w (m/s, body axes), φ, θ, ψ (rad), h (m).
+    pqr : array, shape (3, ...)
+        Body rates, rad/s.
+    accel : array, shape (3, ...)
+        Specific force at the CG, m/s².
+    g : float
+        Gravity, m/s².
+
+    Returns
+    -------
+    array, shape (7, ...)
+        u̇, v̇, ẇ (m/s²), φ̇, θ̇, ψ̇ (rad/s), ḣ (m/s).
+    """
+    uvw, phi, theta = x[:3], x[3], x[4]
+    return np.concatenate([translational_rates(uvw, pqr, accel, phi, theta, g), euler_rates(phi, theta, pqr),
+                           climb_rate(uvw, phi, theta)[None]])
+
+
+#: third-order Adams–Bashforth weights of f(t_i), f(t_{i-1}), f(t_{i-2})
+AB3_WEIGHTS = (23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0)
+
+
+def integrate_euler(
+    dt: float,
+    pqr: np.ndarray,
+    accel: np.ndarray,
+    x0: np.ndarray,
+    measured: Mapping[int, np.ndarray] | None = None,
+    g: float = G0,
+) -> np.ndarray:
+    """Integrate the Euler-angle body-axis kinematics by third-order Adams–Bashforth.
+
+    The state ``(u, v, w, φ, θ, ψ, h)`` obeys :func:`state_rates`.  States listed in
+    ``measured`` are not integrated: wherever the equations need them, their measured
+    value at that instant is used (and they are returned as measured).  The first two
+    steps are second-order Runge–Kutta (midpoint) steps, with the inputs and measured
+    states averaged over the interval for the midpoint; from the third sample on the
+    step is ``x_{i+1} = x_i + dt (23 f_i − 16 f_{i−1} + 5 f_{i−2}) / 12`` with
+    ``f_i`` the state rates at sample i.  That is the integration of SIDPAC's
+    data-compatibility model (Klein & Morelli 2006, §10.2); it is sequential in time
+    but vectorised over columns (parameter perturbations).
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval, s.
+    pqr, accel : array, shape (3, n) or (3, n, B)
+        Body rates (rad/s) and CG specific force (m/s²) at the samples.
+    x0 : array, shape (7,) or (7, B)
+        Initial state (measured states' entries are ignored).
+    measured : mapping of int to array, optional
+        State index (0..5) → measured samples, shape (n,) or (n, B).
+    g : float
+        Gravity, m/s².
+
+    Returns
+    -------
+    array, shape (7, n) or (7, n, B)
+        States at the samples (measured ones as given).
+    """
+    pqr = np.asarray(pqr, dtype=float)
+    accel = np.asarray(accel, dtype=float)
+    x0 = np.asarray(x0, dtype=float)
+    squeeze = x0.ndim == 1
+    if squeeze:
+        x0 = x0[:, None]
+    B = x0.shape[1]
+    n = pqr.shape[1]
+    W = np.broadcast_to(pqr[:, :, None] if pqr.ndim == 2 else pqr, (3, n, B))
+    A = np.broadcast_to(accel[:, :, None] if accel.ndim == 2 else accel, (3, n, B))
+    meas = {int(k): np.broadcast_to(np.asarray(v, dtype=float).reshape(n, -1), (n, B))
+            for k, v in (measured or {}).items()}
+
+    def rates(x: np.ndarray, w: np.ndarray, a: np.ndarray, m: dict[int, np.ndarray]) -> np.ndarray:
+        # state_rates written out for (7, B) columns: the loop over time makes the per-call
+        # overhead of small array operations the cost, so each term is computed once
+        u, v, ww, phi, theta = (m[k] if k in m else x[k] for k in range(5))
+        p, q, r = w
+        sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+        qr = q * sp + r * cp
+        out = np.empty_like(x)
+        out[0] = r * v - q * ww - g * st + a[0]
+        out[1] = p * ww - r * u + g * ct * sp + a[1]
+        out[2] = q * u - p * v + g * ct * cp + a[2]
+        out[3] = p + st / ct * qr
+        out[4] = q * cp - r * sp
+        out[5] = qr / ct
+        out[6] = u * st - v * sp * ct - ww * cp * ct
+        return out
+
+    X = np.empty((7, n, B))
+    X[:, 0] = x0
+    f1 = f2 = None  # rates one and two samples back
+    c0, c1, c2 = AB3_WEIGHTS
+    for i in range(n - 1):
+        xi = X[:, i]
+        f0 = rates(xi, W[:, i], A[:, i], {k: v[i] for k, v in meas.items()})
+        if i < 2:
+            xm = xi + 0.5 * dt * f0
+            mid = {k: 0.5 * (v[i] + v[i + 1]) for k, v in meas.items()}
+            X[:, i + 1] = xi + dt * rates(xm, 0.5 * (W[:, i] + W[:, i + 1]), 0.5 * (A[:, i] + A[:, i + 1]), mid)
+        else:
+            X[:, i + 1] = xi + dt * (c0 * f0 + c1 * f1 + c2 * f2)
+        f1, f2 = f0, f1
+    for k, v in meas.items():
+        X[k] = v
+    return X[:, :, 0] if squeeze else X

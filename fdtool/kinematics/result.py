@@ -14,8 +14,18 @@ from .._json import jsonable
 
 #: columns of :attr:`CompatibilityResult.table` (the first seven are the contract of docs/interfaces.md)
 TABLE_COLUMNS = ("parameter", "value", "stderr", "ci_low", "ci_high", "significant", "determined",
-                 "nominal", "stderr_conventional", "unit", "note")
+                 "nominal", "stderr_conventional", "stderr_colored", "stderr_input", "stderr_ratio", "unit",
+                 "note", "source", "recipe_name")
 
+
+def undetermined_warnings(table: pd.DataFrame, flight_id: str) -> list[str]:
+    """One warning per undetermined row of a compatibility table (the only place such warnings are made).
+
+    Building the warnings from the final table means a table and its warnings cannot
+    disagree: a parameter the table reports as determined never gets a warning.
+    """
+    return [f"compat: parameter {row['parameter']} is not determined by flight {flight_id!r} ({row['note']})"
+            for _, row in table.iterrows() if not row["determined"]]
 
 
 
@@ -28,15 +38,22 @@ class CompatibilityResult:
     table : pandas.DataFrame
         One row per instrument-error parameter: ``parameter, value, stderr, ci_low, ci_high,
         significant, determined`` plus ``nominal`` (value meaning "no error": 1 for scale
-        factors, 0 otherwise), ``stderr_conventional`` (Cramér–Rao bound, white residuals),
-        ``unit`` (SI) and ``note``.  ``stderr`` is the standard error the intervals use:
-        coloured-residual corrected (or the CRB with ``cov_type = "conventional"``) plus
-        the effect of noise on the measured rates and accelerations.  ``significant``
-        means ``|value − nominal| > z·stderr`` at the confidence level.  Undetermined
-        parameters have ``value = NaN`` and ``determined = False``.
+        factors, 0 otherwise), ``stderr_conventional`` (Cramér–Rao bound, white residuals,
+        exact inputs: what SIDPAC reports), ``stderr_colored`` (coloured-residual corrected),
+        ``stderr_input`` (the part caused by noise on the measured inputs), ``stderr_ratio``
+        (``stderr / stderr_conventional``), ``unit`` (SI), ``note`` (why a parameter is
+        undetermined, or why ``stderr_ratio`` exceeds 3), ``source`` (which estimator gave
+        the row) and ``recipe_name`` (``compat.recipe_names``).  ``stderr`` is the standard
+        error the intervals use (``info["intervals"]`` says which):
+        ``sqrt(stderr_colored² + stderr_input²)`` by default, ``sqrt(stderr_conventional² +
+        stderr_input²)`` with ``cov_type = "conventional"``.  ``significant`` means
+        ``|value − nominal| > z·stderr`` at the confidence level.  Undetermined parameters
+        have ``value = NaN`` and ``determined = False``.
     residuals : dict
-        Per output channel: ``rms``, ``mean``, ``std`` of measured − reconstructed (SI units)
-        and ``unit``.
+        Per output channel: ``rms``, ``mean``, ``std`` of measured − reconstructed (SI units),
+        ``n``, ``unit`` and the colour evidence ``lag1_autocorrelation``,
+        ``correlation_time_s``, ``n_over_neff``, ``explained_r2``, ``explained_by``
+        (:func:`fdtool.kinematics.residuals.residual_statistics`).
     corrected : FlightData
         The input flight with the estimated errors removed (same channel names).
     initial_states : pandas.DataFrame
@@ -52,9 +69,12 @@ class CompatibilityResult:
     skipped : list of (str, str)
         Checks (parameters, corrections) that could not run, with the reason.
     info : dict
-        Fit details: ``iterations``, ``converged``, ``cov_type``, ``lags`` (coloured-residual
-        correction), ``outputs``, ``inputs``, ``mode`` (``"air data"`` or ``"inertial"``),
-        ``wind`` (for the no-vane mode), ``cost``.
+        Fit details: ``iterations``, ``converged``, ``cov_type``, ``intervals`` (what
+        ``stderr`` is), ``lags`` (coloured-residual correction), ``outputs``, ``inputs``,
+        ``mode`` (``"air data"`` or ``"inertial"``), ``model`` (preset, measured states,
+        integrator, initial states, scale convention, instrument errors), ``wind`` (for
+        the no-vane mode), ``stderr_explained`` (the notes of rows whose ``stderr_ratio``
+        exceeds 3), ``cost``.
     """
 
     table: pd.DataFrame
@@ -93,16 +113,22 @@ class CompatibilityResult:
         """A human-readable table (angles in deg, rates in deg/s)."""
         lines = [f"data compatibility: {len(self.table)} parameters, {len(self.segments)} segment(s), "
                  f"mode {self.info.get('mode', '?')}, converged={self.info.get('converged')}"]
+        if self.info.get("intervals"):
+            lines.append(f"  intervals: {self.info['intervals']}")
         for _, row in self.table.iterrows():
             f, u = _human(row["unit"])
             if not row["determined"]:
                 lines.append(f"  {row['parameter']:<12} undetermined  ({row['note']})")
                 continue
             star = " *" if row["significant"] else ""
-            lines.append(f"  {row['parameter']:<12} {row['value'] * f:>10.4g} ± {row['stderr'] * f:<9.3g} {u}{star}")
+            crb = row.get("stderr_conventional", float("nan"))
+            lines.append(f"  {row['parameter']:<12} {row['value'] * f:>10.4g} ± {row['stderr'] * f:<9.3g} {u}{star}"
+                         f"  (CRB {crb * f:.3g})")
         for name, r in self.residuals.items():
             f, u = _human(r["unit"])
             lines.append(f"  residual {name:<6} rms {r['rms'] * f:.4g} {u}  mean {r['mean'] * f:.3g}")
+        for note in self.info.get("stderr_explained", ()):
+            lines.append(f"  {note}")
         for check, reason in self.skipped:
             lines.append(f"  skipped {check}: {reason}")
         return "\n".join(lines)

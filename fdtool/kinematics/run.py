@@ -13,7 +13,8 @@ from ..errors import ConfigError, MappingError, ReaderError
 from ..io.atomic import atomic_directory
 from ..settings import Settings
 from ..version import __version__
-from .reconstruct import INPUTS, reconstruct
+from .parameters import INPUTS
+from .reconstruct import reconstruct
 from .result import CompatibilityResult
 
 #: files written into the output folder

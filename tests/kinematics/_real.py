@@ -35,3 +35,27 @@ def load(path: Path) -> FlightData:
     t = np.arange(t.size) * (t[-1] / (t.size - 1))
     chans = [Channel(n, t, fd[:, c - 1] * f, u, source=f"{key}[:, {c}]") for n, (c, f, u) in layout.items()]
     return FlightData(chans, {"flight_id": path.stem, "path": str(path)})
+
+
+# SIDPAC's compat demos read the HARV accelerations from columns 48-50 (harv2sid maps them to
+# its 11-13), in g in the compat files
+HARV_SIDPAC = dict(HARV, ax=(48, G, "m/s^2"), ay=(49, G, "m/s^2"), az=(50, G, "m/s^2"))
+HARV_SIDPAC.pop("h")
+
+
+def load_sidpac_compat(path: Path) -> tuple[FlightData, np.ndarray, float]:
+    """A SIDPAC compat example as SIDPAC's demo sees it: (flight, the ``fdata`` matrix, dt).
+
+    The time base is uniform at the file's first interval, as SIDPAC integrates with
+    ``dt = t(2) − t(1)`` (the lateral record's intervals jitter between 0.0249 and
+    0.0251 s; SIDPAC takes 0.0249).
+    """
+    from scipy.io import loadmat
+
+    d = loadmat(str(path))
+    key = next(k for k in d if k.startswith("fdata"))
+    fd = np.asarray(d[key], dtype=float)
+    dt = float(fd[1, 0] - fd[0, 0])
+    t = np.arange(fd.shape[0]) * dt
+    chans = [Channel(n, t, fd[:, c - 1] * f, u, source=f"{key}[:, {c}]") for n, (c, f, u) in HARV_SIDPAC.items()]
+    return FlightData(chans, {"flight_id": path.stem, "path": str(path)}), fd, dt
