@@ -90,29 +90,29 @@ class CompatSettings:
         faster than the data: on a one-hour flight with a maneuver a minute, all 60
         took 540 s.
     preset : str
-        Kinematic-model preset (``fdtool.kinematics.presets``): ``""`` (none: the keys
-        below as given), ``"full"`` (six integrated states, every output, free initial
-        states: the default model), ``"sidpac_lon"``, ``"sidpac_lat"`` (SIDPAC's
-        ``compat_lon_demo`` / ``compat_lat_demo`` set-ups).  A preset fills every key
-        below (and ``estimate``) that is left at its default value.
+        Kinematic-model preset (``fdtool.kinematics.presets``): ``""`` (none), ``"full"``
+        (six integrated states, every output, free initial states: the default model),
+        ``"sidpac_lon"``, ``"sidpac_lat"`` (SIDPAC's ``compat_lon_demo`` /
+        ``compat_lat_demo`` set-ups).  The model keys below left empty (``""``, ``()``,
+        0) take the preset's value, else the default named with each; ``estimate`` too.
     outputs : tuple of str
-        Outputs fitted (``V alpha beta phi theta psi h vn ve vd``); empty = every one the
+        Outputs fitted (``V alpha beta phi theta psi h vn ve vd``); default: every one the
         flight has.
     measured_states : tuple of str
         States taken from the measurements instead of integrated (``u v w`` from
         ``V alpha beta``, ``phi theta psi`` from the attitude channels); needs the
-        ``ab3`` integrator.
+        ``ab3`` integrator.  Default: none.
     initial_states : str
-        ``free`` (estimated per segment, the default) or ``fixed`` (held at the value
-        from the data).
+        ``free`` (estimated per segment; default) or ``fixed`` (held at the value from
+        the data).
     initial_values : str
         How the initial states are taken from the data: ``mean`` (mean of the first
-        0.1 s), ``first`` (first sample) or ``smoothed`` (SIDPAC's end-point smoothing:
-        low-pass at ``smooth_hz``, extrapolated to the first sample).
+        0.1 s; default), ``first`` (first sample) or ``smoothed`` (SIDPAC's end-point
+        smoothing: low-pass at ``smooth_hz``, extrapolated to the first sample).
     smooth_hz : float
-        Cut-off of the ``smoothed`` initial values, Hz.
+        Cut-off of the ``smoothed`` initial values, Hz (default 2).
     scale_convention : str
-        What an output scale factor k multiplies: ``absolute`` (y = k·x + b),
+        What an output scale factor k multiplies: ``absolute`` (y = k·x + b; default),
         ``first_sample`` (y = k·(x − x₀) + x₀ + b, x₀ the model output at the segment's
         first sample: SIDPAC's) or ``trim`` (y = k·(x − x̄) + x̄ + b, x̄ the measured
         mean over the segment).  k is reported with nominal 1 in every convention.
@@ -120,12 +120,12 @@ class CompatSettings:
         ``shared`` (one value per flight, the default) or ``per_segment`` (each segment
         its own, named ``q_bias[0]``, ``q_bias[1]``...).
     integrator : str
-        ``auto`` (``quaternion`` unless states are measured, then ``ab3``),
+        ``auto`` (default: ``quaternion`` unless states are measured, then ``ab3``),
         ``quaternion`` (attitude quaternion and NED velocity, trapezoidal) or ``ab3``
         (Euler-angle body-axis equations, third-order Adams–Bashforth started by two
         second-order Runge–Kutta steps: SIDPAC's).
     step_tol : float
-        The search ends when every step is below this many standard errors.
+        The search ends when every step is below this many standard errors (default 0.01).
     wind_model : str
         Wind of the no-vane air-data reconstruction: ``constant`` or
         ``piecewise_linear`` (slowly varying, knots every ``wind_knot_s``, merged
@@ -151,13 +151,13 @@ class CompatSettings:
     preset: str = ""
     outputs: tuple[str, ...] = ()
     measured_states: tuple[str, ...] = ()
-    initial_states: str = "free"
-    initial_values: str = "mean"
-    smooth_hz: float = 2.0
-    scale_convention: str = "absolute"
+    initial_states: str = ""
+    initial_values: str = ""
+    smooth_hz: float = 0.0
+    scale_convention: str = ""
     instrument_errors: str = "shared"
-    integrator: str = "auto"
-    step_tol: float = 0.01
+    integrator: str = ""
+    step_tol: float = 0.0
     wind_model: str = "constant"
     wind_knot_s: float = 30.0
     recipe_names: tuple[tuple[str, str], ...] = ()

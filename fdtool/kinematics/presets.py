@@ -20,8 +20,9 @@ Presets (``compat.preset``):
     SIDPAC ``compat_lat_demo``: u, w, θ from the measurements, outputs β, φ, ψ;
     a_y, p and r biases, β, φ and ψ scale factors; otherwise as ``sidpac_lon``.
 
-A preset fills each key that is left at its default value; a key set to anything
-else keeps the user's value.
+A preset fills each model key that is left empty (``""``, ``()`` or 0); a key the
+user sets keeps the user's value.  Without a preset the empty keys take
+:data:`DEFAULTS` (the ``full`` model).
 """
 
 from __future__ import annotations
@@ -50,6 +51,12 @@ PRESETS: dict[str, dict[str, Any]] = {
                    "estimate": ("ay_bias", "p_bias", "r_bias", "beta_scale", "phi_scale", "psi_scale")},
 }
 
+#: values of the model keys that are left empty and not set by a preset
+DEFAULTS: dict[str, Any] = {"initial_states": "free", "initial_values": "mean", "smooth_hz": 2.0,
+                            "scale_convention": "absolute", "integrator": "auto", "step_tol": 0.01}
+#: keys a preset may fill (left empty by the user)
+PRESET_KEYS = ("estimate", "outputs", "measured_states") + tuple(DEFAULTS)
+
 #: allowed values of the string-valued keys
 CHOICES: dict[str, tuple[str, ...]] = {
     "cov_type": ("colored", "conventional"),
@@ -73,7 +80,7 @@ def resolve_settings(settings: CompatSettings | None) -> CompatSettings:
     Returns
     -------
     CompatSettings
-        With the preset's values in the keys left at their defaults, and
+        With the preset's values (else :data:`DEFAULTS`) in the keys left empty, and
         ``integrator = "auto"`` resolved to ``quaternion`` or ``ab3``.
 
     Raises
@@ -83,12 +90,17 @@ def resolve_settings(settings: CompatSettings | None) -> CompatSettings:
         parameter name, an output that is also a measured state.
     """
     s = settings or CompatSettings()
-    if s.preset:
-        if s.preset not in PRESETS:
-            raise ConfigError(f"compat.preset = {s.preset!r}: use one of {', '.join(PRESETS)}")
-        defaults = CompatSettings()
-        fill = {k: v for k, v in PRESETS[s.preset].items() if getattr(s, k) == getattr(defaults, k)}
-        s = dataclasses.replace(s, **fill)
+    if s.preset and s.preset not in PRESETS:
+        raise ConfigError(f"compat.preset = {s.preset!r}: use one of {', '.join(PRESETS)}")
+    preset = PRESETS.get(s.preset, {})
+    fill = {}
+    for k in PRESET_KEYS:
+        if getattr(s, k) in ("", (), 0.0):  # left empty by the user
+            if k in preset:
+                fill[k] = preset[k]
+            elif k in DEFAULTS:
+                fill[k] = DEFAULTS[k]
+    s = dataclasses.replace(s, **fill)
     check_settings(s)
     if s.integrator == "auto":
         s = dataclasses.replace(s, integrator="ab3" if s.measured_states else "quaternion")

@@ -17,6 +17,8 @@ from fdtool.kinematics import reconstruct
 
 from ._real import DEG, load
 
+pytestmark = pytest.mark.realdata
+
 #: largest plausible instrument error of each kind (SI)
 PLAUSIBLE = {"rate": 1.0 * DEG, "accel": 0.5, "scale": 0.2, "angle": 3.0 * DEG, "V": 5.0}
 

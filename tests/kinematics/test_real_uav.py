@@ -11,6 +11,8 @@ from fdtool.kinematics import reconstruct
 
 from ._alfa import DEG, load
 
+pytestmark = pytest.mark.realdata
+
 
 def test_alfa_pitot_only_flight_gets_alpha_beta_and_wind(flight_data_dir):
     folder = flight_data_dir / "alfa"
