@@ -8,6 +8,22 @@ from ..errors import FdtoolError
 from .options import InputError
 
 
+def _read_options(values: tuple[str, ...]) -> dict[str, object]:
+    """``key=value`` reader options; the value is read as TOML (``0.0249``, ``"harv"``) or a string."""
+    from .._toml import loads_toml
+
+    out: dict[str, object] = {}
+    for v in values:
+        k, sep, val = v.partition("=")
+        if not sep or not k.strip():
+            raise click.BadParameter(f"{v!r} is not key=value", param_hint="--read")
+        try:
+            out[k.strip()] = loads_toml(f"x = {val}")["x"]
+        except Exception:
+            out[k.strip()] = val
+    return out
+
+
 @click.command("compat")
 @click.argument("log", type=click.Path(path_type=str))
 @click.option("--aircraft", required=True, type=click.Path(path_type=str),
@@ -21,12 +37,14 @@ from .options import InputError
               help="Settings TOML ([compat], [resample] sections).")
 @click.option("--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
               help="Override a setting, e.g. compat.wind=true (repeatable).")
+@click.option("--read", "read_opts", multiple=True, metavar="KEY=VALUE",
+              help="Reader option, e.g. dt=0.0249 to time a matrix's rows at a fixed interval (repeatable).")
 @click.option("--no-figures", is_flag=True, help="Do not write the PNG plots.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing output folder.")
 @click.pass_context
 def compat_cmd(ctx: click.Context, log: str, aircraft: str, out_dir: str, segments: tuple[str, ...],
-               rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...], no_figures: bool,
-               overwrite: bool) -> None:
+               rate_hz: float | None, settings_file: str | None, sets: tuple[str, ...],
+               read_opts: tuple[str, ...], no_figures: bool, overwrite: bool) -> None:
     """Estimate instrument errors of LOG by kinematic reconstruction and write them to OUT."""
     from ..kinematics.run import compat_file
     from ..settings import Settings
@@ -38,7 +56,7 @@ def compat_cmd(ctx: click.Context, log: str, aircraft: str, out_dir: str, segmen
     try:
         settings = Settings.from_toml(settings_file, overrides=parse_sets(sets))
         res = compat_file(log, aircraft, out_dir, settings=settings, segments=segs, rate_hz=rate_hz,
-                          overwrite=overwrite, figures=not no_figures)
+                          overwrite=overwrite, figures=not no_figures, read_options=_read_options(read_opts))
     except FdtoolError as e:
         if (ctx.obj or {}).get("debug"):
             raise

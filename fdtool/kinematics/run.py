@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 import json
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 from ..aircraft import AircraftConfig, load_aircraft
 from ..channels import apply_mapping
@@ -30,6 +30,7 @@ def compat_file(
     rate_hz: float | None = None,
     overwrite: bool = False,
     figures: bool = True,
+    read_options: Mapping[str, Any] | None = None,
 ) -> CompatibilityResult:
     """Run the data-compatibility check on a log file and write ``compat.json``, ``compat.csv`` and plots.
 
@@ -53,6 +54,9 @@ def compat_file(
         Replace an existing ``out_dir``.
     figures : bool
         Write the PNG figures.
+    read_options : mapping, optional
+        Options of the log's reader (:func:`fdtool.read`), e.g. ``{"dt": 0.0249}`` to time a
+        matrix's rows at a fixed interval, as a legacy analysis did.
 
     Returns
     -------
@@ -68,7 +72,7 @@ def compat_file(
     p = Path(path)
     if not p.exists():
         raise ReaderError(f"{p}: no such file")
-    raw = read(p)
+    raw = read(p, **dict(read_options or {}))
     mapped = apply_mapping(raw, ac, required=INPUTS)
     if rate_hz is None or rate_hz <= 0:
         rate_hz = settings.resample.rate_hz
@@ -81,6 +85,7 @@ def compat_file(
     res = reconstruct(flight, ac, settings.compat, segments=list(segments) or None)
     d = res.to_dict()
     d["provenance"] = {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
+                       "read_options": dict(read_options or {}),
                        "aircraft": ac.name, "settings_hash": settings.hash(), "rate_hz": rate_hz,
                        "history": [h.to_dict() for h in res.corrected.history]}
     buf = io.StringIO()
