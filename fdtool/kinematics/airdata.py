@@ -18,14 +18,18 @@ undetermined (reported so, taken as zero: the air data are then ground-relative)
 The vertical wind is taken as zero: without an α vane it cannot be told apart from
 the angle of attack.
 
-Standard errors: the wind's from a Bartlett-tapered coloured-residual (sandwich)
-covariance, because the residuals (turbulence, real sideslip) are far from white.
-The per-sample σ of V, α, β add to the wind's the turbulence the reconstruction
-cannot see: the gust that is in the inertial but not in the air-relative velocity,
-``δα ≈ w_g/V``, ``δβ ≈ v_g/V``.  Its level comes from the fit residuals (the
-along-track gust with a pitot, the lateral gust plus real sideslip without) and is
-assumed the same on every axis (isotropic turbulence: exact at altitude,
-conservative near the ground where vertical gusts are weaker).
+Standard errors: the residuals (turbulence, real sideslip) are far from white and, on
+a small UAV, stay correlated for a good part of a short record (Dryden scale lengths
+of hundreds of metres at low altitude: correlation times of about 10 s).  They are
+modelled as first-order Gauss–Markov plus white noise, fitted by restricted maximum
+likelihood, and the wind's covariance is the least-squares covariance under that
+model (:func:`fdtool.kinematics.covariance.gauss_markov_cov`).  The per-sample σ of
+V, α, β add to the wind's the turbulence the reconstruction cannot see: the gust that
+is in the inertial but not in the air-relative velocity, ``δα ≈ w_g/V``,
+``δβ ≈ v_g/V``.  Its level is the residual level (the along-track gust with a pitot,
+the lateral gust plus real sideslip without) and is assumed the same on every axis
+(isotropic turbulence: exact at altitude, conservative near the ground where
+vertical gusts are weaker).
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ from ..errors import EstimationError, IdentifiabilityWarning
 from ..flight import Channel, FlightData
 from ..settings import CompatSettings
 from . import equations as eq
-from .covariance import input_noise_std, sandwich_cov
+from .covariance import gauss_markov_cov, gauss_markov_noise, input_noise_std
 
 #: wind models of the reconstruction
 WIND_MODELS = ("constant", "piecewise_linear")
@@ -74,9 +78,10 @@ class WindEstimate:
     determined : bool
         Whether the data determine the wind.
     gust_std : float
-        Turbulence level seen in the residuals, m/s.
+        Residual level (turbulence plus the sensors' white noise; plus real sideslip
+        without a pitot), m/s.
     lag : int
-        Truncation lag of the coloured-residual covariance, samples.
+        Correlation time of the residuals' Gauss–Markov part, samples.
     note : str
         Why the wind is undetermined, or how the knots were merged.
     """
@@ -245,8 +250,6 @@ def fit_wind(t: np.ndarray, vned: np.ndarray, phi: np.ndarray, theta: np.ndarray
         e = V - rng
         u = (d / np.maximum(rng, 1e-6)).T
         J = np.concatenate([u[:, :1] * B, u[:, 1:] * B], axis=1)
-        # the residual is the along-track gust plus the pitot's own noise
-        gust2 = float(np.var(e)) - input_noise_std(V) ** 2
     else:
         # body y component of v_air: C[:, 1]ᵀ (v − W) = 0  →  C[0,1] W_n + C[1,1] W_e = C[:,1]ᵀ v
         J = np.concatenate([C[0, 1][:, None] * B, C[1, 1][:, None] * B], axis=1)
@@ -254,9 +257,14 @@ def fit_wind(t: np.ndarray, vned: np.ndarray, phi: np.ndarray, theta: np.ndarray
         sol, *_ = np.linalg.lstsq(J, y, rcond=None)
         e = y - J @ sol
         c = np.stack([sol[:K], sol[K:]], axis=1)
-        # the residual is the lateral gust plus the real sideslip velocity: an upper bound of the gust
-        gust2 = float(np.var(e))
-    cov_flat, lag = sandwich_cov(J, e)
+    # a small UAV's record spans few turbulence correlation times: the parametric Gauss–Markov
+    # covariance (restricted ML) is honest there, a truncated correlation sum is not
+    noise = gauss_markov_noise(J, -e if V is not None else e)
+    cov_flat = gauss_markov_cov(J, noise)
+    lag = int(round(noise.tau_samples))
+    # the per-sample air-data σ take the residual level: gusts (plus real sideslip without a pitot)
+    # and the sensors' white noise
+    gust2 = noise.gust_var + noise.white_var
     # reorder (north knots, east knots) to knot by knot (north, east, north, east...)
     order = np.ravel(np.column_stack([np.arange(K), K + np.arange(K)]))
     cov = cov_flat[np.ix_(order, order)]
@@ -348,7 +356,13 @@ class AirDataResult:
 
 def _air_sigma(vb: np.ndarray, C: np.ndarray, W_sigma_cov: np.ndarray, gust_std: float,
                V_meas_sigma: float | None) -> dict[str, np.ndarray]:
-    """Per-sample σ of V, α, β: the wind's uncertainty propagated plus the unseen gust (isotropic)."""
+    """Per-sample σ of V, α, β: the wind's uncertainty propagated plus the unseen gust.
+
+    The gust level is ``gust_std`` on every axis (isotropic turbulence), except that the
+    lateral one is at least the spread of the reconstructed sideslip velocity: that
+    spread holds the lateral gust plus the real sideslip, an upper bound that matters
+    with a pitot, whose wind triangle sees only the along-track gust.
+    """
     u, v, w = vb
     V = np.sqrt(u * u + v * v + w * w)
     uw = np.maximum(u * u + w * w, 1e-12)
@@ -359,7 +373,8 @@ def _air_sigma(vb: np.ndarray, C: np.ndarray, W_sigma_cov: np.ndarray, gust_std:
     # d v_air / d W_h = −C_bn[:, :2] = −(C_nb[:2, :])ᵀ, (3, 2, n)
     dW = -np.transpose(C[:2], (1, 0, 2))
     out = {}
-    for name, grad, gust in (("V", gV, gust_std), ("alpha", ga, gust_std / V), ("beta", gb, gust_std / V)):
+    lateral = max(gust_std, float(np.std(v)))
+    for name, grad, gust in (("V", gV, gust_std), ("alpha", ga, gust_std / V), ("beta", gb, lateral / V)):
         g2 = np.einsum("in,ikn->kn", grad, dW)  # (2, n)
         var_w = np.einsum("kn,kln,ln->n", g2, W_sigma_cov, g2)
         out[name] = np.sqrt(np.maximum(var_w, 0.0) + gust ** 2)

@@ -5,11 +5,16 @@
   auto- and cross-correlations estimated per segment, Bartlett-tapered.
 * :func:`input_noise_cov` — the covariance caused by noise on the measured inputs
   (rates, accelerations), which output error treats as exact.
+* :func:`gauss_markov_noise`, :func:`gauss_markov_cov` — a parametric coloured-residual
+  covariance (first-order Gauss–Markov turbulence plus white noise, fitted by restricted
+  maximum likelihood) for short records whose residuals stay correlated over a good part
+  of the record, where a truncated, tapered correlation sum is biased low.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -74,36 +79,134 @@ def correlation_lag(e: np.ndarray) -> int:
     return int(min(max(2 * L, n // 20, 1), max(n // 4, 1)))
 
 
-def sandwich_cov(J: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, int]:
-    """Least-squares covariance with Bartlett-tapered coloured residuals.
+@dataclass(frozen=True)
+class GaussMarkovNoise:
+    """Residuals modelled as first-order Gauss–Markov (turbulence) plus white noise.
 
-    ``(JᵀJ)⁻¹ Jᵀ Ω J (JᵀJ)⁻¹`` for the model ``y = J θ + e`` with Ω the tapered residual
-    autocovariance up to :func:`correlation_lag` (Newey–West form).
+    ``e_t = g_t + w_t`` with ``g_t = ρ g_{t−1} + η_t`` (stationary variance ``gust_var``)
+    and white ``w_t`` (variance ``white_var``): the discrete ARMA(1, 1) process of a
+    first-order turbulence filter seen through a noisy sensor.
+
+    Attributes
+    ----------
+    rho : float
+        Lag-one correlation of the Gauss–Markov part.
+    gust_var, white_var : float
+        Variances of the two parts, (unit of the residual)².
+    tau_samples : float
+        Correlation time of the Gauss–Markov part, samples (``−1/ln ρ``).
+    """
+
+    rho: float
+    gust_var: float
+    white_var: float
+
+    @property
+    def tau_samples(self) -> float:
+        """Correlation time, samples."""
+        return -1.0 / math.log(self.rho) if 0.0 < self.rho < 1.0 else 0.0
+
+    def times(self, X: np.ndarray) -> np.ndarray:
+        """Σ X for the residual covariance Σ (n × n Toeplitz), by two exponential filters (O(n log n))."""
+        fwd = exponential_filter(X, self.rho)
+        bwd = exponential_filter(X[::-1], self.rho)[::-1]
+        return self.gust_var * (fwd + bwd - X) + self.white_var * X
+
+
+def exponential_filter(X: np.ndarray, a: float) -> np.ndarray:
+    """Causal ``y_t = Σ_{k≤t} a^k x_{t−k}`` (the recursion ``y_t = x_t + a y_{t−1}`` from rest) of columns X.
+
+    Computed as an exact linear convolution by FFT, so that long records need neither a
+    Python loop nor a signal-processing import.
+    """
+    X = np.asarray(X, dtype=float)
+    n = X.shape[0]
+    nfft = 1 << int(math.ceil(math.log2(max(2 * n, 2))))
+    h = a ** np.arange(n, dtype=float)
+    shape = (-1,) + (1,) * (X.ndim - 1)
+    Y = np.fft.irfft(np.fft.rfft(X, nfft, axis=0) * np.fft.rfft(h, nfft).reshape(shape), nfft, axis=0)
+    return Y[:n]
+
+
+def _arma_whiten(Y: np.ndarray, rho: float, theta: float) -> tuple[np.ndarray, float]:
+    """Innovations ``(1 − ρB)/(1 − θB) Y`` of columns Y, the first sample scaled by its stationary variance."""
+    r = theta / rho
+    q = max((1.0 + theta * theta) - r * (1.0 + rho * rho), 1e-12)
+    var_y = q / (1.0 - rho * rho) + r
+    D = Y.copy()
+    D[1:] -= rho * Y[:-1]
+    E = exponential_filter(D, theta)
+    E[0] = Y[0] / math.sqrt(var_y)
+    return E, var_y
+
+
+def gauss_markov_noise(X: np.ndarray, y: np.ndarray, max_tau_fraction: float = 0.25) -> GaussMarkovNoise:
+    """Fit :class:`GaussMarkovNoise` to the residuals of the regression ``y = X β + e`` by restricted ML.
+
+    The restricted (REML) likelihood accounts for what the regression absorbs of the
+    residuals' slow part, which the sample autocorrelation of fitted residuals does not.
+    The ARMA(1, 1) form ``(1 − ρB) e = (1 − θB) ε`` is whitened by a recursive filter, so
+    one evaluation costs O(n).  The correlation time is capped at ``max_tau_fraction`` of
+    the record: longer correlations cannot be told from a trend in one record.
 
     Parameters
     ----------
-    J : array, shape (n, P)
-        Sensitivities of the residuals' model part.
-    e : array, shape (n,)
-        Residuals.
+    X : array, shape (n, p)
+        Regressors (sensitivities).
+    y : array, shape (n,)
+        Observations (for a nonlinear fit at its solution: the residuals, β ≈ 0).
+    max_tau_fraction : float
+        Largest correlation time, as a fraction of the record.
 
     Returns
     -------
-    cov : array, shape (P, P)
-        Parameter covariance, in (unit of e / unit of J)².
-    lag : int
-        Truncation lag used, samples.
+    GaussMarkovNoise
     """
-    n = e.size
-    L = correlation_lag(e[:, None])
-    JtJi = np.linalg.pinv(J.T @ J)
-    mid = np.zeros((J.shape[1], J.shape[1]))
-    e = e - e.mean()
-    for tau in range(L + 1):
-        r = float(np.dot(e[: n - tau], e[tau:])) / n * (1.0 - tau / (L + 1))
-        blk = J[: n - tau].T @ J[tau:]
-        mid += r * (blk if tau == 0 else blk + blk.T)
-    return JtJi @ mid @ JtJi, L
+    n = y.size
+    z_min = math.log(-math.expm1(-1.0 / max(max_tau_fraction * n, 1.0)))  # log(1 − ρ) at the longest τ
+    z_max = math.log(0.9)
+    M0 = np.column_stack([X, y])
+
+    def unpack(z: tuple[float, float]) -> tuple[float, float]:
+        rho = 1.0 - math.exp(min(max(z[0], z_min), z_max))
+        theta = rho / (1.0 + math.exp(-min(max(z[1], -10.0), 10.0)))
+        return rho, theta
+
+    def criterion(z: tuple[float, float]) -> tuple[float, float]:
+        rho, theta = unpack(z)
+        M, var_y = _arma_whiten(M0, rho, theta)
+        Xt, yt = M[:, :-1], M[:, -1]
+        beta, *_ = np.linalg.lstsq(Xt, yt, rcond=None)
+        e = yt - Xt @ beta
+        dof = max(n - Xt.shape[1], 1)
+        s2 = float(e @ e) / dof
+        _, logdet = np.linalg.slogdet(Xt.T @ Xt)
+        return dof * math.log(max(s2, 1e-300)) + logdet + math.log(var_y), s2
+
+    # a grid over (log(1 − ρ), logit θ/ρ), then two finer grids around the best point: two
+    # parameters, a smooth criterion, and no optimiser to import or tune
+    z0s, z1s = np.linspace(z_min, z_max, 14), np.linspace(-6.0, 6.0, 7)
+    best = min(((a, b) for a in z0s for b in z1s), key=lambda z: criterion(z)[0])
+    h0, h1 = z0s[1] - z0s[0], z1s[1] - z1s[0]
+    for _ in range(2):
+        grid = [(best[0] + i * h0 / 2, best[1] + j * h1 / 2) for i in range(-2, 3) for j in range(-2, 3)]
+        best = min(grid, key=lambda z: criterion(z)[0])
+        h0, h1 = h0 / 2, h1 / 2
+    rho, theta = unpack(best)
+    s2 = criterion(best)[1]
+    r = theta / rho
+    q = max((1.0 + theta * theta) - r * (1.0 + rho * rho), 0.0)
+    return GaussMarkovNoise(rho, s2 * q / (1.0 - rho * rho), s2 * r)
+
+
+def gauss_markov_cov(X: np.ndarray, noise: GaussMarkovNoise) -> np.ndarray:
+    """Covariance of the least-squares estimate of ``y = X β + e`` with Gauss–Markov residuals.
+
+    ``(XᵀX)⁻¹ Xᵀ Σ X (XᵀX)⁻¹`` with the full (untruncated) residual covariance Σ of
+    ``noise``, in (unit of y / unit of X)².
+    """
+    A = np.linalg.pinv(X.T @ X)
+    return A @ (X.T @ noise.times(X)) @ A
 
 
 def acf_fft(x: np.ndarray) -> np.ndarray:

@@ -132,13 +132,13 @@ def _fit_until_determined(model: KinematicModel, problem: Problem, settings: Com
 
 def _rows(model: KinematicModel, fit: FitResult, free: list[int], undetermined: dict[int, str],
           settings: CompatSettings, stats: dict[str, dict[str, Any]]
-          ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[str]]:
-    """Table rows, initial-state rows and the σ-ratio explanations."""
+          ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Table rows (with the σ-ratio explanations in ``note``) and initial-state rows."""
     z = NormalDist().inv_cdf(0.5 + settings.confidence / 2.0)
     cov = fit.cov(settings.cov_type)
     fpos = {j: i for i, j in enumerate(free)}
     names = recipe_names(settings)
-    rows, x0_rows, explained = [], [], []
+    rows, x0_rows = [], []
     for j, p in enumerate(model.params):
         fixed = j not in fpos and j not in undetermined
         if p.kind == "x0":
@@ -173,12 +173,11 @@ def _rows(model: KinematicModel, fit: FitResult, free: list[int], undetermined: 
             note = explain_ratio(p.name, se, crb, float(var_res), float(fit.cov_input[i, i]), settings.cov_type,
                                  information_shares(fit.sensitivities, model.mask, fit.R, j), model.outputs, stats,
                                  fit.info["input_noise_std"])
-            explained.append(note)
         row.update(value=val, stderr=se, ci_low=val - z * se, ci_high=val + z * se,
                    significant=bool(abs(val - p.nominal) > z * se), determined=True, stderr_conventional=crb,
                    stderr_colored=col, stderr_input=inp, stderr_ratio=ratio, note=note)
         rows.append(row)
-    return rows, x0_rows, explained
+    return rows, x0_rows
 
 
 def _no_vane_air_data(corrected: FlightData, est: dict[str, float], rows: list[dict[str, Any]],
@@ -201,12 +200,22 @@ def _no_vane_air_data(corrected: FlightData, est: dict[str, float], rows: list[d
     ad = airdata_from_inertial(corrected, confidence=settings.confidence, wind_model=settings.wind_model,
                                knot_s=settings.wind_knot_s)
     why = {r["parameter"]: r["note"] for r in oe_wind if r is not None and not r["determined"]}
+    kept = {r["parameter"]: r for r in oe_wind if r is not None and r["determined"]}
     new_rows = ad.rows()
     for r in new_rows:
         base = r["parameter"].split("@")[0]
-        if base in why and r["determined"]:
+        if not r["determined"]:
+            continue
+        if base in why:
             r["note"] = (f"the output-error fit could not determine it ({why[base]}); estimated from the "
                          f"inertial velocity instead")
+        elif base in kept:
+            old = kept[base]
+            r["note"] = (f"the output-error fit's {old['value']:.4g} +/- {old['stderr']:.3g} {old['unit']} replaced: "
+                         f"{', '.join(why) or 'a varying wind'} {'was' if len(why) == 1 else 'were'} not determined "
+                         f"there, so the wind comes from the inertial velocity" if why else
+                         f"the output-error fit's {old['value']:.4g} +/- {old['stderr']:.3g} {old['unit']} replaced "
+                         f"by the {settings.wind_model} wind from the inertial velocity")
     drop = {"wind_n", "wind_e"} | {r["parameter"] for r in new_rows}
     return ad, [r for r in rows if r["parameter"] not in drop] + new_rows
 
@@ -286,7 +295,7 @@ def reconstruct(
     Y = model.predict(th)
     E = model.residuals(Y)
     stats = residual_statistics(model, E, model.mask, OUTPUT_UNIT)
-    rows, x0_rows, explained = _rows(model, fit, free, undetermined, settings, stats)
+    rows, x0_rows = _rows(model, fit, free, undetermined, settings, stats)
 
     meas_sig, recon = {}, {}
     for k, c in enumerate(outputs):
@@ -313,7 +322,6 @@ def reconstruct(
                   "integrator": settings.integrator, "initial_states": settings.initial_states,
                   "initial_values": settings.initial_values, "scale_convention": settings.scale_convention,
                   "instrument_errors": settings.instrument_errors},
-        "stderr_explained": explained,
         "lever_arms_m": {"alpha_vane": model.r_alpha.tolist(), "beta_vane": model.r_beta.tolist(),
                          "pitot": model.r_pitot.tolist(), "accelerometer": model.r_acc.tolist()}})
     if need_air:
@@ -323,6 +331,9 @@ def reconstruct(
         info["wind"] = ad.to_dict()
         caught.extend(ad.warnings)
     table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
+    # from the final table: rows replaced by the no-vane wind take their explanations with them
+    info["stderr_explained"] = [r["note"] for r in rows if r["determined"] and r["note"]
+                                and np.isfinite(r["stderr_ratio"]) and r["stderr_ratio"] > RATIO_LIMIT]
     for msg in undetermined_warnings(table, flight.flight_id):
         warnings.warn(msg, IdentifiabilityWarning, stacklevel=2)
         caught.append(msg)

@@ -72,7 +72,14 @@ def compat_file(
     p = Path(path)
     if not p.exists():
         raise ReaderError(f"{p}: no such file")
-    raw = read(p, **dict(read_options or {}))
+    opts = dict(read_options or {})
+    try:
+        raw = read(p, **opts)
+    except TypeError as e:
+        if not opts or "keyword" not in str(e):
+            raise
+        raise ReaderError(f"{p}: reader option(s) {', '.join(sorted(opts))} not known to the reader of this "
+                          f"format ({e})") from None
     mapped = apply_mapping(raw, ac, required=INPUTS)
     if rate_hz is None or rate_hz <= 0:
         rate_hz = settings.resample.rate_hz

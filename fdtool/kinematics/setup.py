@@ -112,7 +112,11 @@ def choose_outputs(flight: FlightData, settings: CompatSettings,
         if not any(c in AIR for c in outs):
             mode = "inertial" if any(c in VEL for c in outs) else "air data"
         return outs, mode
-    outs = air + [c for c in ATT + ("h",) if c in flight]
+    # a state taken from its measurement would only reproduce it: not an output then
+    measured = [c for c in ATT if c in settings.measured_states and c in flight]
+    for c in measured:
+        skipped.append((f"{c} output", f"{c} is taken from the measurements (compat.measured_states)"))
+    outs = air + [c for c in ATT + ("h",) if c in flight and c not in measured]
     if not air:
         if all(c in flight for c in VEL):
             outs = outs + list(VEL)

@@ -102,3 +102,23 @@ def test_compat_command_bad_input(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "'q'" in err or " q" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_compat_command_reader_options_and_model_settings(tmp_path, capsys):
+    """--read passes reader options (a bad one is a one-line error); --set selects the kinematic model."""
+    log, cfg = _log(tmp_path)
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--read", "bogus=1"]) == 2
+    err = capsys.readouterr().err
+    assert "bogus" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--read", "dt"]) == 2
+    assert "--read" in capsys.readouterr().err
+    out = tmp_path / "m"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--no-figures",
+                     "--set", "compat.measured_states=[\"phi\", \"psi\"]", "--set", "compat.initial_states=\"fixed\"",
+                     "--set", "compat.scale_convention=\"first_sample\""]) == 0
+    d = json.loads((out / "compat.json").read_text())
+    assert d["info"]["model"]["integrator"] == "ab3" and d["info"]["model"]["measured_states"] == ["phi", "psi"]
+    assert all(r["fixed"] for r in d["initial_states"])
+    assert "phi" not in d["info"]["outputs"] and "intervals" in capsys.readouterr().out
