@@ -10,18 +10,13 @@ from .options import InputError
 
 def _read_options(values: tuple[str, ...]) -> dict[str, object]:
     """``key=value`` reader options; the value is read as TOML (``0.0249``, ``"harv"``) or a string."""
-    from .._toml import loads_toml
+    from .identify import parse_sets
 
-    out: dict[str, object] = {}
     for v in values:
-        k, sep, val = v.partition("=")
-        if not sep or not k.strip():
+        if "=" not in v or not v.partition("=")[0].strip():
             raise click.BadParameter(f"{v!r} is not key=value", param_hint="--read")
-        try:
-            out[k.strip()] = loads_toml(f"x = {val}")["x"]
-        except Exception:
-            out[k.strip()] = val
-    return out
+    # the --set parser with a section of its own: one way to read a value on the command line
+    return {k.partition(".")[2]: val for k, val in parse_sets([f"read.{v}" for v in values]).items()}
 
 
 @click.command("compat")

@@ -293,6 +293,20 @@ def _prefix_product(dq: np.ndarray) -> np.ndarray:
     return P.reshape(4, nb * m, B)[:, :n]
 
 
+def _columns(pqr: np.ndarray, accel: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Rates and specific forces broadcast to (3, n, B) for initial-state columns x0 (7, B); whether x0 was (7,)."""
+    pqr = np.asarray(pqr, dtype=float)
+    accel = np.asarray(accel, dtype=float)
+    x0 = np.asarray(x0, dtype=float)
+    squeeze = x0.ndim == 1
+    if squeeze:
+        x0 = x0[:, None]
+    B, n = x0.shape[1], pqr.shape[1]
+    W = np.broadcast_to(pqr[:, :, None] if pqr.ndim == 2 else pqr, (3, n, B))
+    A = np.broadcast_to(accel[:, :, None] if accel.ndim == 2 else accel, (3, n, B))
+    return W, A, x0, squeeze
+
+
 def integrate(
     dt: float,
     pqr: np.ndarray,
@@ -331,16 +345,8 @@ def integrate(
     array, shape (7, n) or (7, n, B)
         States u, v, w (m/s), φ, θ, ψ (rad; ψ continuous, not wrapped), h (m) at the samples.
     """
-    pqr = np.asarray(pqr, dtype=float)
-    accel = np.asarray(accel, dtype=float)
-    x0 = np.asarray(x0, dtype=float)
-    squeeze = x0.ndim == 1
-    if squeeze:
-        x0 = x0[:, None]
-    B = x0.shape[1]
-    n = pqr.shape[1]
-    W = np.broadcast_to(pqr[:, :, None] if pqr.ndim == 2 else pqr, (3, n, B))
-    A = np.broadcast_to(accel[:, :, None] if accel.ndim == 2 else accel, (3, n, B))
+    W, A, x0, squeeze = _columns(pqr, accel, x0)
+    B, n = x0.shape[1], W.shape[1]
     # attitude: rotation vector of each interval, then the quaternion increments
     rv = 0.5 * (W[:, :-1] + W[:, 1:]) * dt + cross(W[:, :-1], W[:, 1:]) * (dt * dt / 12.0)
     ang = np.sqrt(np.sum(rv * rv, axis=0))
@@ -443,16 +449,8 @@ def integrate_euler(
     array, shape (7, n) or (7, n, B)
         States at the samples (measured ones as given).
     """
-    pqr = np.asarray(pqr, dtype=float)
-    accel = np.asarray(accel, dtype=float)
-    x0 = np.asarray(x0, dtype=float)
-    squeeze = x0.ndim == 1
-    if squeeze:
-        x0 = x0[:, None]
-    B = x0.shape[1]
-    n = pqr.shape[1]
-    W = np.broadcast_to(pqr[:, :, None] if pqr.ndim == 2 else pqr, (3, n, B))
-    A = np.broadcast_to(accel[:, :, None] if accel.ndim == 2 else accel, (3, n, B))
+    W, A, x0, squeeze = _columns(pqr, accel, x0)
+    B, n = x0.shape[1], W.shape[1]
     meas = {int(k): np.broadcast_to(np.asarray(v, dtype=float).reshape(n, -1), (n, B))
             for k, v in (measured or {}).items()}
 
