@@ -11,14 +11,15 @@ reconstructs V, α, β and the wind from GNSS velocity and attitude, in three ca
 * ``none``: without it (zero mean sideslip), constant wind;
 * ``ramp``: with the pitot, a wind that drifts by 0.02 m/s per second north and
   −0.01 m/s per second east (2.4 and 1.2 m/s over the flight), fitted piecewise linear
-  (knots every 30 s).
+  (knots every 60 s, the default).
 
-Counted per flight: each wind component inside its interval (for the ramp, the share
-of knots), and α, β (and V without a pitot) inside their per-sample interval at one
-sample drawn at random (seeded); also the share of all samples inside.  Target (issue 16):
-≥ 90 % of 40 seeds.  Run::
+Counted per flight whose wind is determined (the share of those is ``determined``): each
+wind component inside its interval (for the ramp, the share of knots), and α, β (and V
+without a pitot) inside their per-sample interval at one sample drawn at random (seeded);
+also the share of all samples inside.  Target (issue 16): ≥ 90 % of 40 seeds.  Run::
 
     python benchmarks/novane.py --seeds 40
+    python benchmarks/novane.py --seeds 40 --cases ramp
     python benchmarks/novane.py --seeds 4 --json
 """
 
@@ -46,19 +47,23 @@ CASES = {"pitot": ("pitot", "constant", (0.0, 0.0)), "none": ("none", "constant"
          "ramp": ("pitot", "piecewise_linear", (0.02, -0.01))}
 
 
-def run(seeds: int, first: int = 0) -> dict:
+def run(seeds: int, first: int = 0, cases: tuple[str, ...] = tuple(CASES)) -> dict:
     ac = load_aircraft(REPO / "configs" / "aerosonde.toml")
-    acc: dict[str, dict[str, list[float]]] = {c: {} for c in CASES}
+    acc: dict[str, dict[str, list[float]]] = {c: {} for c in cases}
     t0 = time.time()
     for seed in range(first, first + seeds):
         sims = {}
-        for case, (kind, model, ramp) in CASES.items():
+        for case in cases:
+            kind, model, ramp = CASES[case]
             if ramp not in sims:
                 sims[ramp] = simulate_no_vane(seed, ramp=ramp)
             fl, tr = sims[ramp]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 ad = no_vane_air_data(fl, ac.replace(air_data=kind), CompatSettings(wind_model=model))
+            acc[case].setdefault("determined", []).append(float(ad.determined))
+            if not ad.determined:
+                continue
             for k, v in coverage(ad, tr, np.random.default_rng(seed)).items():
                 acc[case].setdefault(k, []).append(v)
         print(f"seed {seed} done ({time.time() - t0:.0f} s)", file=sys.stderr)
@@ -69,13 +74,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=40)
     ap.add_argument("--first", type=int, default=0)
+    ap.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
-    res = run(a.seeds, a.first)
+    res = run(a.seeds, a.first, tuple(a.cases))
     if a.json:
         print(json.dumps(res, indent=1))
         return
-    keys = ["wind_n", "wind_e", "alpha", "beta", "V", "alpha_samples", "beta_samples", "V_samples"]
+    keys = ["determined", "wind_n", "wind_e", "alpha", "beta", "V", "alpha_samples", "beta_samples", "V_samples"]
     print("| case | " + " | ".join(keys) + " |")
     print("|---|" + "---|" * len(keys))
     for case, d in res.items():

@@ -132,7 +132,8 @@ class CompatSettings:
         ``piecewise_linear`` (slowly varying, knots every ``wind_knot_s``, merged
         where the heading changes too little to tell the wind apart).
     wind_knot_s : float
-        Knot spacing of the ``piecewise_linear`` wind, s.
+        Knot spacing of the ``piecewise_linear`` wind, s (default 60: a knot needs a turn or
+        two of data to tell its wind from the turbulence).
     recipe_names : tuple of (str, str)
         A name for each parameter beside fdtool's, written to the ``recipe_name``
         column (for reproductions of published analyses); in TOML an inline table
@@ -160,7 +161,7 @@ class CompatSettings:
     integrator: str = ""
     step_tol: float = 0.0
     wind_model: str = "constant"
-    wind_knot_s: float = 30.0
+    wind_knot_s: float = 60.0
     recipe_names: tuple[tuple[str, str], ...] = ()
 
 
@@ -533,6 +534,17 @@ LIMITS: dict[str, dict[str, Range | Choice]] = {
         "confidence": _CONFIDENCE,
         "cov_type": _COV,
         "max_segments": Range(0, 10_000, unit="(0 = all)"),
+        # the kinematic-model keys ("" / 0 = the preset's value, else the default)
+        "preset": Choice(("", "full", "sidpac_lon", "sidpac_lat")),
+        "initial_states": Choice(("", "free", "fixed")),
+        "initial_values": Choice(("", "mean", "first", "smoothed")),
+        "smooth_hz": Range(0.0, 1_000.0, unit="Hz (0 = the preset's or 2)"),
+        "scale_convention": Choice(("", "absolute", "first_sample", "trim")),
+        "instrument_errors": Choice(("shared", "per_segment")),
+        "integrator": Choice(("", "auto", "quaternion", "ab3")),
+        "step_tol": Range(0.0, 100.0, unit="standard errors (0 = the preset's or 0.01)"),
+        "wind_model": Choice(("constant", "piecewise_linear")),
+        "wind_knot_s": Range(1.0, _S_LONG, unit="s"),
     },
     "maneuvers": {
         "window_s": Range(0.0, _S_LONG, open_low=True, unit="s"),

@@ -195,7 +195,7 @@ def _knots(t: np.ndarray, psi: np.ndarray, model: str, knot_s: float) -> tuple[n
 
 
 def fit_wind(t: np.ndarray, vned: np.ndarray, phi: np.ndarray, theta: np.ndarray, psi: np.ndarray,
-             V: np.ndarray | None = None, model: str = "constant", knot_s: float = 30.0) -> WindEstimate:
+             V: np.ndarray | None = None, model: str = "constant", knot_s: float = 60.0) -> WindEstimate:
     """Horizontal wind from inertial velocity and attitude (and the pitot airspeed, when there is one).
 
     Parameters
@@ -230,36 +230,15 @@ def fit_wind(t: np.ndarray, vned: np.ndarray, phi: np.ndarray, theta: np.ndarray
     if _spread(psi, np.ones(t.size)) < MIN_SPREAD:
         return nan
     C = eq.dcm_body_to_ned(phi, theta, psi)  # (3, 3, n)
-    if V is not None:
-        c = np.zeros((K, 2))
-        for _ in range(30):
-            W = B @ c  # (n, 2)
-            d = vned[:2] - W.T
-            rng = np.sqrt(d[0] ** 2 + d[1] ** 2 + vned[2] ** 2)
-            e = V - rng
-            # e = V − |v − W|, so de/dW = (v − W)/|v − W| (horizontal); dW/dc = basis
-            u = (d / np.maximum(rng, 1e-6)).T  # (n, 2)
-            J = np.concatenate([u[:, :1] * B, u[:, 1:] * B], axis=1)  # columns: north knots, east knots
-            step, *_ = np.linalg.lstsq(J, -e, rcond=None)
-            c = c + np.stack([step[:K], step[K:]], axis=1)
-            if np.max(np.abs(step)) < 1e-7:
-                break
-        W = B @ c
-        d = vned[:2] - W.T
-        rng = np.sqrt(d[0] ** 2 + d[1] ** 2 + vned[2] ** 2)
-        e = V - rng
-        u = (d / np.maximum(rng, 1e-6)).T
-        J = np.concatenate([u[:, :1] * B, u[:, 1:] * B], axis=1)
-    else:
-        # body y component of v_air: C[:, 1]ᵀ (v − W) = 0  →  C[0,1] W_n + C[1,1] W_e = C[:,1]ᵀ v
-        J = np.concatenate([C[0, 1][:, None] * B, C[1, 1][:, None] * B], axis=1)
-        y = np.einsum("in,in->n", C[:, 1], vned)
-        sol, *_ = np.linalg.lstsq(J, y, rcond=None)
-        e = y - J @ sol
-        c = np.stack([sol[:K], sol[K:]], axis=1)
+    c, J, y = _solve_wind(B, vned, C, V)
+    # the noise model comes from the constant-wind fit: a varying wind absorbs the turbulence's
+    # slow part as "wind" and leaves residuals that look whiter than the turbulence is (measured:
+    # knot intervals covering 66-86 % instead of 95 %); the constant fit leaves it (and any real
+    # drift) in the residuals, which errs on the safe side
+    J0, y0 = (J, y) if K == 1 else _solve_wind(np.ones((t.size, 1)), vned, C, V)[1:]
     # a small UAV's record spans few turbulence correlation times: the parametric Gauss–Markov
     # covariance (restricted ML) is honest there, a truncated correlation sum is not
-    noise = gauss_markov_noise(J, -e if V is not None else e)
+    noise = gauss_markov_noise(J0, y0)
     cov_flat = gauss_markov_cov(J, noise)
     lag = int(round(noise.tau_samples))
     # the per-sample air-data σ take the residual level: gusts (plus real sideslip without a pitot)
@@ -275,6 +254,40 @@ def fit_wind(t: np.ndarray, vned: np.ndarray, phi: np.ndarray, theta: np.ndarray
                             False, note=f"wind standard error {worst:.3g} m/s exceeds {SIGMA_LIMIT:g} of the "
                                         f"airspeed ({SIGMA_LIMIT * V_ref:.3g} m/s); wind taken as 0")
     return WindEstimate(knots, c, cov, model_used, method, True, math.sqrt(max(gust2, 0.0)), lag, note)
+
+
+def _solve_wind(B: np.ndarray, vned: np.ndarray, C: np.ndarray,
+                V: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Wind coefficients (K, 2) on basis B (n, K), and the regression (J, y) at the solution.
+
+    With the pitot: Gauss–Newton on ``e = V − |v − W|`` (``J = ∂e/∂c``, ``y = −e``, so that
+    ``y ≈ J δc``); without: the linear zero-sideslip regression ``C[:,1]ᵀ v = J c``.
+    Columns of J: north coefficients, then east.
+    """
+    K = B.shape[1]
+    if V is None:
+        # body y component of v_air: C[:, 1]ᵀ (v − W) = 0  →  C[0,1] W_n + C[1,1] W_e = C[:,1]ᵀ v
+        J = np.concatenate([C[0, 1][:, None] * B, C[1, 1][:, None] * B], axis=1)
+        y = np.einsum("in,in->n", C[:, 1], vned)
+        sol, *_ = np.linalg.lstsq(J, y, rcond=None)
+        return np.stack([sol[:K], sol[K:]], axis=1), J, y
+
+    def linearised(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = vned[:2] - (B @ c).T
+        rng = np.sqrt(d[0] ** 2 + d[1] ** 2 + vned[2] ** 2)
+        # e = V − |v − W|, so de/dW = (v − W)/|v − W| (horizontal); dW/dc = basis
+        u = (d / np.maximum(rng, 1e-6)).T  # (n, 2)
+        return np.concatenate([u[:, :1] * B, u[:, 1:] * B], axis=1), -(V - rng)
+
+    c = np.zeros((K, 2))
+    for _ in range(30):
+        J, y = linearised(c)
+        step, *_ = np.linalg.lstsq(J, y, rcond=None)
+        c = c + np.stack([step[:K], step[K:]], axis=1)
+        if np.max(np.abs(step)) < 1e-7:
+            break
+    J, y = linearised(c)
+    return c, J, y
 
 
 def estimate_wind(vned: np.ndarray, phi: np.ndarray, theta: np.ndarray, psi: np.ndarray,
@@ -394,7 +407,7 @@ def gust_level(vned: np.ndarray, C: np.ndarray, W: np.ndarray, V: np.ndarray | N
 
 def airdata_from_inertial(flight: FlightData, confidence: float = 0.95,
                           wind: tuple[float, float, float] | None = None, wind_source: str = "given",
-                          wind_model: str = "constant", knot_s: float = 30.0,
+                          wind_model: str = "constant", knot_s: float = 60.0,
                           wind_cov: np.ndarray | None = None) -> AirDataResult:
     """Add V, α, β (and the wind) to a flight that has inertial velocity and attitude.
 

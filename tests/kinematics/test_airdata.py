@@ -115,9 +115,10 @@ def test_piecewise_linear_wind_follows_a_drifting_wind():
     truth = np.stack([np.interp(est.knots_s, t, W[k]) for k in range(2)], axis=1)
     np.testing.assert_allclose(est.coef, truth, atol=1e-6)  # exact kinematics, piecewise-linear truth
     const = fit_wind(t, vned, phi, theta, psi, V)
-    # a constant wind cannot follow the drift: it lands near the mean and leaves it in the residuals
+    # a constant wind cannot follow the drift: it lands near the mean and leaves it in the residuals,
+    # and the varying wind takes its noise model from there (on the safe side)
     assert const.knots_s.size == 1 and abs(const.coef[0, 0] - W[0].mean()) < 0.2
-    assert const.gust_std > 0.03 > 100 * est.gust_std
+    assert const.gust_std > 0.03 and est.gust_std == pytest.approx(const.gust_std)
     # rows: one pair per knot, named by the knot time
     names = [r["parameter"] for r in est.rows()]
     assert names[:2] == ["wind_n@0s", "wind_e@0s"] and len(names) == 10
