@@ -270,8 +270,24 @@ class EstimationSettings:
     stepwise : bool
         Choose the model structure by stepwise regression.
     smoothing : str
-        Differentiation for angular accelerations: ``fourier`` (global Fourier
-        smoothing, default) or ``savgol``.
+        Smoothing of each segment's measured states before they are used
+        (:mod:`fdtool.dsp.smoothing`): ``fourier`` (global Fourier / Wiener smoothing,
+        noise from the data, glitches at segment ends taken out; default), ``sidpac``
+        (SIDPAC's optimal Fourier smoothing), ``spencer`` (Spencer's 15-point filter with
+        the ATTAS end rules), ``savgol`` (Savitzky–Golay) or ``none``.  It smooths the
+        regressors (with ``smooth_regressors``) and the signals that are differentiated.
+    differentiation : str
+        Differentiator of the smoothed states, for ṗ, q̇, ṙ (when not logged) and α̇, β̇,
+        V̇, u̇ (:mod:`fdtool.dsp.differentiate`): ``fourier`` (analytic derivative of the
+        Fourier-smoothed signal; default), ``savgol`` (local polynomial), ``central3``,
+        ``central5`` or ``central17`` (central-difference stencils with the ATTAS end
+        rules).  ``smoothing = "spencer"`` with ``differentiation = "central17"`` is the
+        ATTAS recipe.  Each segment is smoothed and differentiated on its own.
+    savgol_window_s : float
+        Savitzky–Golay window, s, of the ``savgol`` smoother and differentiator; 0 (default)
+        chooses it from the Fourier cut-off of the data.
+    savgol_polyorder : int
+        Savitzky–Golay polynomial order (default 3).
     smooth_regressors : bool
         Smooth the measured states that enter as regressors (α, β, V, p, q, r) over
         each segment before the fit (SIDPAC practice): least squares takes regressors
@@ -299,6 +315,9 @@ class EstimationSettings:
     models: tuple[str, ...] = ()
     stepwise: bool = False
     smoothing: str = "fourier"
+    differentiation: str = "fourier"
+    savgol_window_s: float = 0.0
+    savgol_polyorder: int = 3
     smooth_regressors: bool = True
     free_response_s: float = 3.0
 
@@ -571,7 +590,12 @@ LIMITS: dict[str, dict[str, Range | Choice]] = {
         "freq_min_hz": Range(0.0, 1_000.0, unit="Hz"),
         "freq_max_hz": Range(0.0, 1_000.0, open_low=True, unit="Hz"),
         "freq_step_hz": Range(1e-6, 1_000.0, unit="Hz"),
-        "smoothing": Choice(("fourier", "savgol")),
+        # the names of fdtool.dsp.smoothing.SMOOTHING_METHODS and fdtool.dsp.differentiate.DERIVATIVE_METHODS
+        # (written out: settings load without the numerical modules; tests/dsp checks they agree)
+        "smoothing": Choice(("fourier", "sidpac", "spencer", "savgol", "none")),
+        "differentiation": Choice(("fourier", "savgol", "central3", "central5", "central17")),
+        "savgol_window_s": Range(0.0, 600.0, unit="s (0 = from the data)"),
+        "savgol_polyorder": Range(0, 10),
         "free_response_s": Range(0.0, 600.0, unit="s"),
     },
     "report": {
@@ -616,6 +640,9 @@ def _cross_checks(name: str, s: Any) -> list[tuple[str, str]]:
             if n > MAX_FREQUENCIES:
                 out.append(("freq_step_hz", f"= {s.freq_step_hz!r} gives {n} frequencies from {s.freq_min_hz:g} to "
                                             f"{s.freq_max_hz:g} Hz, more than {MAX_FREQUENCIES}; use a larger step"))
+        if s.differentiation == "savgol" and s.savgol_polyorder < 1:
+            out.append(("savgol_polyorder", f"= {s.savgol_polyorder!r} must be at least 1 for "
+                                            f"differentiation = 'savgol' (a slope needs a line)"))
     elif name == "maneuvers":
         if s.step_s > s.window_s:
             out.append(("step_s", f"= {s.step_s!r} must not exceed window_s = {s.window_s!r}"))

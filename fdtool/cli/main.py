@@ -35,6 +35,8 @@ COMMANDS: dict[str, str] = {
     "simulate": "fdtool.cli.simulate:simulate_cmd",
     "maneuvers": "fdtool.cli.maneuvers:maneuvers_cmd",
     "estimate": "fdtool.cli.estimate:estimate_cmd",
+    "accommodate": "fdtool.cli.accommodate:accommodate_cmd",
+    "blend": "fdtool.cli.blend:blend_cmd",
 }
 
 
