@@ -48,7 +48,8 @@ def compat_file(
         Time ranges, s from the flight start, each with its own initial states; the whole
         flight when empty.
     rate_hz : float, optional
-        Analysis sample rate, Hz; by default ``settings.resample.rate_hz`` or the fastest
+        Analysis sample rate, Hz; by default ``settings.resample.rate_hz``, else the log's
+        own samples when every channel shares one uniform time base, else the fastest
         input channel's rate (capped at ``max_rate_hz``).
     overwrite : bool
         Replace an existing ``out_dir``.
@@ -83,12 +84,18 @@ def compat_file(
     mapped = apply_mapping(raw, ac, required=INPUTS)
     if rate_hz is None or rate_hz <= 0:
         rate_hz = settings.resample.rate_hz
-    if not rate_hz or rate_hz <= 0:
-        rates = [mapped[c].rate_hz for c in INPUTS if mapped[c].samples > 1]
-        if not rates:
-            raise MappingError(f"{p}: cannot tell the sample rate of the input channels")
-        rate_hz = float(round(min(max(rates), settings.resample.max_rate_hz), 6))
-    flight = mapped.resample(rate_hz, method=settings.resample.method, band_hz=settings.resample.band_hz)
+    if (not rate_hz or rate_hz <= 0) and mapped.is_uniform and 1.0 / mapped.dt <= settings.resample.max_rate_hz:
+        # every channel on one uniform time base already (a legacy matrix, a simulation): analyse the
+        # samples as they are; interpolating them onto a rounded rate would move every sample a little
+        # and can drop the last one
+        flight, rate_hz = mapped, 1.0 / mapped.dt
+    else:
+        if not rate_hz or rate_hz <= 0:
+            rates = [mapped[c].rate_hz for c in INPUTS if mapped[c].samples > 1]
+            if not rates:
+                raise MappingError(f"{p}: cannot tell the sample rate of the input channels")
+            rate_hz = float(round(min(max(rates), settings.resample.max_rate_hz), 6))
+        flight = mapped.resample(rate_hz, method=settings.resample.method, band_hz=settings.resample.band_hz)
     res = reconstruct(flight, ac, settings.compat, segments=list(segments) or None)
     d = res.to_dict()
     d["provenance"] = {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
