@@ -28,6 +28,27 @@ from typing import Any, Mapping
 
 from ._toml import load_toml
 from .errors import ConfigError
+from .vocabulary import COLLINEAR_R
+
+
+@dataclass(frozen=True)
+class ReadSettings:
+    """Reading the log (options of the matrix readers, :mod:`fdtool.io.matlab` and ASCII).
+
+    Attributes
+    ----------
+    dt : float
+        Sample interval, s, that times a matrix's rows, instead of its time column; 0 (the
+        default) keeps the logged times.  A legacy analysis that integrated at a fixed
+        ``dt`` although its logged intervals jitter (SIDPAC's F-18 HARV lateral example) is
+        reproduced only on its own time base.
+    """
+
+    dt: float = 0.0
+
+    def options(self) -> dict[str, Any]:
+        """Keyword options for :func:`fdtool.read` (none when every value is the default)."""
+        return {"dt": self.dt} if self.dt > 0 else {}
 
 
 @dataclass(frozen=True)
@@ -233,7 +254,7 @@ class ManeuverSettings:
     step_s: float = 0.5
     snr_usable: float = 3.0
     snr_good: float = 10.0
-    corr_threshold: float = 0.9
+    corr_threshold: float = COLLINEAR_R
     power_threshold: float = 0.5
     band_hz: tuple[float, float] = (0.1, 3.0)
     min_duration_s: float = 0.5
@@ -345,6 +366,7 @@ class ReportSettings:
 class Settings:
     """All analysis settings."""
 
+    read: ReadSettings = field(default_factory=ReadSettings)
     resample: ResampleSettings = field(default_factory=ResampleSettings)
     compat: CompatSettings = field(default_factory=CompatSettings)
     maneuvers: ManeuverSettings = field(default_factory=ManeuverSettings)
@@ -541,6 +563,7 @@ _S_LONG = 3600.0  # an hour: longer than any maneuver, window or trim span
 
 #: allowed values per section and key (keys not listed are free: names checked by their stage)
 LIMITS: dict[str, dict[str, Range | Choice]] = {
+    "read": {"dt": Range(0.0, _S_LONG, unit="s (0 = the logged times)")},
     "resample": {
         "rate_hz": Range(0.0, 10_000.0, unit="Hz (0 = automatic)"),
         "max_rate_hz": Range(0.0, 10_000.0, open_low=True, unit="Hz"),

@@ -9,7 +9,7 @@ are the seeds' own:
 * longitudinal ``alpha u q theta`` (rad, m/s, rad/s, rad), seed 000's set.
 
 A model built from nondimensional derivatives (an identified result, or an aircraft
-config's ``[aero]``) goes through :func:`fdtool.sim.models.dimensional_derivatives`
+config's ``[aero]``) goes through :func:`fdtool.sim.dimensional.dimensional_derivatives`
 (seed 000 Table 4, primed lateral moments) and :func:`fdtool.sim.linear.from_coefficients`
 and is then written on ``v = V β`` instead of β.  It keeps the function that rebuilds
 A and B from its uncertain parameters (:attr:`LinearModel.build`), so that the
@@ -23,6 +23,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..vocabulary import QUANTITY_UNITS, unit_of  # noqa: F401 - unit_of re-exported
 from ..errors import ConfigError
 from .limits import Limits
 
@@ -36,17 +37,9 @@ SPLIT_INPUTS = ("de_left", "de_right")
 #: differential thrust (N; ``thrust_diff`` = (left − right)/2, positive gives a nose-right yaw)
 THRUST_INPUTS = ("throttle", "thrust", "thrust_diff")
 
-UNITS = {
-    "v": "m/s", "u": "m/s", "V": "m/s", "p": "rad/s", "q": "rad/s", "r": "rad/s",
-    "phi": "rad", "theta": "rad", "psi": "rad", "alpha": "rad", "beta": "rad", "gamma": "rad",
-    "da": "rad", "dr": "rad", "de": "rad", "de_left": "rad", "de_right": "rad", "dstab": "rad",
-    "da_left": "rad", "da_right": "rad", "df": "rad", "throttle": "1", "thrust": "N", "thrust_diff": "N",
-}
+UNITS = QUANTITY_UNITS  # fdtool.vocabulary: the plots use them too
 
 
-def unit_of(name: str) -> str:
-    """SI unit of a state, input or output name ("" when the vocabulary does not know it)."""
-    return UNITS.get(name, "")
 
 
 def axis_of_input(name: str) -> str:
@@ -222,7 +215,7 @@ def assemble(d: Mapping[str, float], condition: Any, states: Sequence[str],
     Parameters
     ----------
     d : mapping
-        :func:`fdtool.sim.models.dimensional_derivatives` output (β-form lateral
+        :func:`fdtool.sim.dimensional.dimensional_derivatives` output (β-form lateral
         coefficients: ``Y_beta`` 1/s, ``L_beta`` 1/s²...; ``Y_dstab`` etc. when present).
     condition : FlightCondition
         Trim condition (V₀, θ₀ for the kinematic rows).
@@ -285,7 +278,7 @@ def derivative_model(ac: Any, states: Sequence[str], inputs: Sequence[str], *,
     limits : Limits, optional
         Default: the config's (:func:`fdtool.accommodation.limits.limits_from_config`).
     """
-    from ..sim.models import dimensional_derivatives
+    from ..sim.dimensional import dimensional_derivatives
     from .limits import limits_from_config
 
     nominal, trim_point, trim_u, trim_x = nominal_derivatives(ac, states)

@@ -17,7 +17,6 @@ combined interval t·sqrt(σ_ee² + σ_fd²) is a warning in both results.
 from __future__ import annotations
 
 import dataclasses
-import re
 import warnings
 from typing import Any, Callable, Sequence
 
@@ -27,24 +26,17 @@ from ..aircraft import AircraftConfig
 from ..errors import ConfigError, DataQualityWarning, EstimationError, IdentifiabilityWarning
 from ..flight import FlightData
 from ..settings import EstimationSettings
-from .coefficients import (CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients,
-                           segment_range)
+from ..vocabulary import AXES, AXIS_CONTROLS, AXIS_RATES, COLLINEAR_R, POOR_R2, Segment, as_segment
+from .coefficients import CoefficientData, check_preprocessing, preprocessing_options, segment_coefficients
+from .covariance import COV_TYPES, apply_policy
 from .models import (ModelSpec, available_regressors, output_signal, regressor_signal, resolve_models)
 from .ols import ols_segments, segment_slices, stack_segments
-from .results import DerivativeTable, EstimationResult
+from .results import DerivativeTable, EstimationResult, is_bias_parameter
 from .stepwise import stepwise
 
-#: |r| between two regressors above which the pair is reported as collinear
-COLLINEAR_R = 0.9
-#: R² below which a fit is reported as poor
-POOR_R2 = 0.5
 #: peak-to-peak control deflection (rad) / rate (rad/s) that counts as excitation of an axis
-_EXCITE_CONTROL = np.radians(0.5)
-_EXCITE_RATE = np.radians(3.0)
-_AXIS_CONTROLS = {"longitudinal": ("de", "de_left", "de_right"),
-                  "lateral": ("da", "dr", "da_left", "da_right", "dstab")}
-_BIAS = re.compile(r"_0(_s\d+)?$")
-_AXIS_RATES = {"longitudinal": ("q",), "lateral": ("p", "r")}
+EXCITE_CONTROL_RAD = np.radians(0.5)
+EXCITE_RATE_RADPS = np.radians(3.0)
 
 
 def check_settings(settings: EstimationSettings) -> None:
@@ -52,7 +44,7 @@ def check_settings(settings: EstimationSettings) -> None:
     bad = [m for m in settings.methods if m not in ("ee", "fd")]
     if bad or not settings.methods:
         raise ConfigError(f"estimation.methods = {list(settings.methods)!r}: use 'ee' and/or 'fd'")
-    if settings.cov_type not in ("colored", "conventional"):
+    if settings.cov_type not in COV_TYPES:
         raise ConfigError(f"estimation.cov_type = {settings.cov_type!r}: use 'colored' or 'conventional'")
     if not 0.0 < settings.confidence < 1.0:
         raise ConfigError(f"estimation.confidence = {settings.confidence!r} must lie between 0 and 1")
@@ -67,31 +59,37 @@ def check_settings(settings: EstimationSettings) -> None:
 def excited_axes(data: CoefficientData) -> tuple[str, ...]:
     """Axes whose controls or rates move in a segment (peak-to-peak ≥ 0.5° or 3°/s)."""
     out = []
-    for ax in ("longitudinal", "lateral"):
-        ctl = any(k in data and np.ptp(data[k]) >= _EXCITE_CONTROL for k in _AXIS_CONTROLS[ax])
-        rate = any(k in data and np.ptp(data[k]) >= _EXCITE_RATE for k in _AXIS_RATES[ax])
+    for ax in AXES:
+        ctl = any(k in data and np.ptp(data[k]) >= EXCITE_CONTROL_RAD for k in AXIS_CONTROLS[ax])
+        rate = any(k in data and np.ptp(data[k]) >= EXCITE_RATE_RADPS for k in AXIS_RATES[ax])
         if ctl or rate:
             out.append(ax)
     return tuple(out)
 
 
-def _segment_axes(seg: Any, data: CoefficientData) -> tuple[str, ...]:
-    ax = getattr(seg, "axis", None)
-    kind = getattr(seg, "kind", None)
-    if ax in ("longitudinal", "lateral") and kind != "manual":
-        return (ax,)
+def _segment_axes(seg: Segment, data: CoefficientData) -> tuple[str, ...]:
+    """A detected maneuver's axis; the axes a manual range's data excite (:func:`excited_axes`)."""
+    if seg.axis in AXES and seg.detected:
+        return (seg.axis,)
     return excited_axes(data)
 
 
-def _is_detected(seg: Any) -> bool:
-    """Whether a segment came from maneuver detection (its estimation window may grow).
+def as_segments(segments: Sequence[Any]) -> list[Segment]:
+    """The segments handed to the estimator as :class:`~fdtool.vocabulary.Segment` s (the one conversion,
+    :func:`fdtool.vocabulary.as_segment`, at this edge).
 
-    Detected :class:`~fdtool.maneuvers.Segment` objects (or their ``to_dict`` mappings)
-    carry a ``kind`` other than ``"manual"``; ranges the user gave are ``kind="manual"``
-    Segments (:func:`fdtool.maneuvers.manual_segments`) or plain ``(t_start, t_end)`` pairs.
+    Raises
+    ------
+    EstimationError
+        A segment that is not a time range, or an empty one.
     """
-    kind = seg.get("kind") if isinstance(seg, dict) else getattr(seg, "kind", None)
-    return kind is not None and kind != "manual"
+    out = []
+    for s in segments:
+        try:
+            out.append(as_segment(s))
+        except (ValueError, TypeError, KeyError) as e:
+            raise EstimationError(f"segment {s!r}: {e}" if "segment" not in str(e) else str(e)) from None
+    return out
 
 
 def estimation_ranges(flight: FlightData, segments: Sequence[Any],
@@ -106,11 +104,12 @@ def estimation_ranges(flight: FlightData, segments: Sequence[Any],
     from ..maneuvers.windows import estimation_windows
 
     settings = settings or EstimationSettings()
-    ranges = [segment_range(s) for s in segments]
+    segs = as_segments(segments)
+    ranges = [s.range for s in segs]
     if settings.free_response_s <= 0 or not ranges:
         return ranges
     t_end = float(flight.t_end)
-    return estimation_windows(ranges, settings.free_response_s, t_end, extend=[_is_detected(s) for s in segments])
+    return estimation_windows(ranges, settings.free_response_s, t_end, extend=[s.detected for s in segs])
 
 
 def _bias_names(spec: ModelSpec, k: int) -> list[str]:
@@ -135,12 +134,9 @@ def fit_equation_error(
     settings : EstimationSettings, optional
         ``confidence``, ``cov_type`` (the standard error the intervals use) and
         ``stepwise`` (choose the regressors among the model's by stepwise regression).
-        With ``cov_type = "colored"`` the corrected standard error is never reported
-        below the conventional one, carries the small-sample factor
-        sqrt(N_eff/(N_eff − n)) with N_eff = N (σ_conv/σ_col)², and ``table.dof``, the
-        degrees of freedom the t intervals use, is the smaller of min(N_eff) − n and
-        the fewest Satterthwaite degrees of freedom of the regressors' corrected
-        variances (:func:`fdtool.estimation.ols.colored_dof`).
+        The standard errors and ``table.dof`` follow the covariance policy of
+        :mod:`fdtool.estimation.covariance` (the Satterthwaite degrees of freedom are
+        :func:`fdtool.estimation.ols.colored_dof`).
 
     Returns
     -------
@@ -194,41 +190,18 @@ def fit_equation_error(
     names = [spec.parameter(r) for r in regs]
     names += _bias_names(spec, nb) if nb else []
     units = [spec.unit(r) for r in regs] + [spec.unit("0")] * nb
-    use_colored = settings.cov_type == "colored"
-    if use_colored:
-        # The residual-autocorrelation estimate is itself noisy and, on short records,
-        # biased low (the residuals are orthogonal to the regressors); below the
-        # conventional value it says "whiter than white", which is sampling error.
-        # The conventional standard error is therefore a floor (the raw corrected ones
-        # stay in extra["stderr_colored"]).
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = np.where(fit.stderr_colored > 0, fit.stderr_conventional / fit.stderr_colored, 1.0)
-        k = np.maximum(k, 1.0)
-        # Small-sample correction, the coloured analogue of s² = SSE/(N − n): each
-        # parameter's effective number of independent samples is N_eff = N (σ_conv/σ_col)²;
-        # its variance is scaled by N_eff/(N_eff − n), and the intervals use Student t
-        # with the effective degrees of freedom of the least determined parameter.
-        npar = len(regs) + nb  # regressors and biases
-        ratio = fit.stderr_colored * k / np.where(fit.stderr_conventional > 0, fit.stderr_conventional, 1.0)
-        neff = np.minimum(fit.n / np.maximum(ratio, 1.0) ** 2, float(fit.n))
-        k = k * np.sqrt(neff / np.maximum(neff - npar, 1.0))
-        cov = fit.cov_colored * np.outer(k, k)
-        se = fit.stderr_colored * k
-        dof_eff = int(max(1, np.floor(np.min(neff)) - npar))
-        # A slowly varying regressor leans on a few low-frequency residual ordinates, so
-        # its corrected variance has far fewer degrees of freedom than N_eff suggests
-        # (ols.colored_dof; the calibration of benchmarks/calibration.py needs it): the
-        # t quantile uses the fewest among the regressors' parameters (the biases sit
-        # at zero frequency, about 1 dof, and are trim terms, not derivatives).
-        nreg = len(regs)
-        if nreg and fit.dof_colored is not None and np.all(np.isfinite(fit.dof_colored[:nreg])):
-            dof_eff = int(max(1, min(dof_eff, np.floor(np.min(fit.dof_colored[:nreg])))))
-    else:
-        cov, se = fit.cov_conventional, fit.stderr_conventional
-        dof_eff = fit.dof
+    # the one covariance policy of every method (fdtool.estimation.covariance): floor at the
+    # conventional standard error, effective samples, small-sample factor, effective dof; the t
+    # quantile uses the fewest Satterthwaite dof among the regressors' parameters (the biases sit
+    # at zero frequency, about 1 dof, and are trim terms, not derivatives)
+    nreg = len(regs)
+    sat = None
+    if nreg and fit.dof_colored is not None and np.all(np.isfinite(fit.dof_colored[:nreg])):
+        sat = fit.dof_colored[:nreg]
+    pol = apply_policy(fit.cov_colored, fit.cov_conventional, fit.n, len(regs) + nb, settings.cov_type, sat)
+    cov, se, dof_eff = pol.cov, pol.stderr, pol.dof
     table = DerivativeTable(tuple(names), fit.theta, se, fit.stderr_conventional, cov, dof_eff,
-                            settings.confidence, "ee", "colored" if use_colored else "conventional",
-                            tuple(units), spec.name)
+                            settings.confidence, "ee", pol.cov_type, tuple(units), spec.name)
     nr = len(regs)
     corr = fit.correlation[:nr, :nr] if nr else np.zeros((0, 0))
     max_corr = 0.0
@@ -256,9 +229,8 @@ def fit_equation_error(
     return EstimationResult(
         model=spec.name, method="ee", table=table, fit=stats, time=time, measured=z, modelled=fit.fitted,
         regressors=tuple(regs), correlation=corr, segments=tuple(d.segment for d in datas),
-        warnings=tuple(notes), steps=steps,
-        extra={"spec": spec.to_dict(), "output_unit": spec.output_unit,
-               "stderr_colored": fit.stderr_colored.tolist(), "segment_slices": [(s.start, s.stop) for s in slices]},
+        warnings=tuple(notes), steps=steps, extra={"spec": spec.to_dict()}, output_unit=spec.output_unit,
+        stderr_colored=pol.stderr_colored, segment_slices=tuple((s.start, s.stop) for s in slices),
     )
 
 
@@ -313,7 +285,7 @@ def fit_frequency(
     Xs = [np.column_stack([regressor_signal(spec, r, d) for r in regressors]) for d in datas]
     ys, ydots = [], []
     for d in datas:
-        y, yd = _fd_output(spec, d)
+        y, yd = fd_output(spec, d)
         ys.append(y)
         ydots.append(yd)
     use_dot = all(yd is not None for yd in ydots)
@@ -329,8 +301,12 @@ def fit_frequency(
 _STATE_OF = {"alpha_dot": "alpha", "u_dot": "u", "q_dot": "q", "beta_dot": "beta", "p_dot": "p", "r_dot": "r"}
 
 
-def _fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarray | None]:
-    """Output for the frequency domain as ``y + ż``: derivatives by jω, not by differencing."""
+def fd_output(spec: ModelSpec, d: CoefficientData) -> tuple[np.ndarray, np.ndarray | None]:
+    """Output of a model for the frequency domain as ``(y, z)`` with the fitted output ``y + ż``.
+
+    Angular accelerations and state derivatives enter as jω times the transform of ``z``
+    rather than by numerical differencing; ``z`` is None when the output is fitted as it is.
+    """
     if spec.form == "state_space":
         state = _STATE_OF[spec.output]
         key = {"p": "pdot", "q": "qdot", "r": "rdot"}.get(state)
@@ -355,14 +331,14 @@ def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[Estimatio
     -------
     tuple of EstimationResult
         Copies of ``a`` and ``b`` with the disagreements added to ``warnings`` and
-        ``extra["agreement"]`` (per parameter: difference, combined σ, agrees).
+        ``agreement`` (per parameter: difference, combined σ, agrees).
     """
     ta, tb = a.table, b.table
     tq = max(ta.t_quantile, tb.t_quantile)
     agree: dict[str, dict[str, Any]] = {}
     msgs = []
     for n in ta.names:
-        if n not in tb.names or _BIAS.search(n):
+        if n not in tb.names or is_bias_parameter(n):
             continue
         d = ta.value(n) - tb.value(n)
         sig = float(np.hypot(ta.se(n), tb.se(n)))
@@ -376,9 +352,8 @@ def compare_methods(a: EstimationResult, b: EstimationResult) -> tuple[Estimatio
         warnings.warn(m, DataQualityWarning, stacklevel=2)
     out = []
     for r, other in ((a, b), (b, a)):
-        extra = dict(r.extra)
-        extra["agreement"] = {"with": other.method, "parameters": agree}
-        out.append(dataclasses.replace(r, warnings=tuple(r.warnings) + tuple(msgs), extra=extra))
+        out.append(dataclasses.replace(r, warnings=tuple(r.warnings) + tuple(msgs),
+                                       agreement={"with": other.method, "parameters": agree}))
     return out[0], out[1]
 
 
@@ -426,7 +401,7 @@ def estimate(
     """
     settings = settings or EstimationSettings()
     check_settings(settings)
-    segments = list(segments)
+    segments = as_segments(segments)
     if not segments:
         raise EstimationError("no segments to estimate from: give --segment START:END or let maneuver detection "
                               "find some")
@@ -480,186 +455,3 @@ def estimate(
     if not results:
         raise EstimationError("no model could be fitted on the segments (see the warnings)")
     return results
-
-
-# -- files (the ``fdtool estimate`` command) ---------------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class EstimateRun:
-    """What :func:`estimate_file` did.
-
-    Attributes
-    ----------
-    results : list of EstimationResult
-    segments : list
-        The segments used (detected or manual).
-    out_dir : Path
-        Folder written.
-    rate_hz : float
-        Analysis sample rate, Hz.
-    """
-
-    results: list
-    segments: list
-    out_dir: Any
-    rate_hz: float
-
-    def summary(self) -> str:
-        """One block per result (see :meth:`EstimationResult.summary`)."""
-        head = f"{len(self.segments)} segment(s): " + ", ".join(
-            f"{a:.2f}-{b:.2f} s" for a, b in (segment_range(s) for s in self.segments))
-        return "\n\n".join([head] + [r.summary() for r in self.results])
-
-
-def _json_ready(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _json_ready(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_ready(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _json_ready(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if np.isfinite(v) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    return x
-
-
-def _model_entry(r: EstimationResult) -> dict[str, Any]:
-    """A result's JSON entry: table rows, fit statistics, and the regressor correlation matrix."""
-    d = r.to_dict()
-    if r.correlation is not None and len(r.regressors):
-        d["regressor_correlation"] = {"regressors": list(r.regressors), "matrix": np.asarray(r.correlation).tolist()}
-    d["parameter_correlation"] = {"parameters": list(r.table.names), "matrix": r.table.correlation.tolist()}
-    return d
-
-
-def estimate_file(
-    path: Any,
-    aircraft: Any,
-    out_dir: Any,
-    settings: Any = None,
-    segments: Sequence[tuple[float, float]] = (),
-    methods: Sequence[str] | None = None,
-    rate_hz: float | None = None,
-    overwrite: bool = False,
-    figures: bool = True,
-) -> EstimateRun:
-    """Read a log, estimate the derivatives and write ``derivatives.csv`` / ``.json`` (and plots).
-
-    Parameters
-    ----------
-    path : str or Path
-        Flight log (any format :func:`fdtool.read` knows).
-    aircraft : str, Path or AircraftConfig
-        Aircraft config.
-    out_dir : str or Path
-        Output folder, written atomically; it must not exist unless ``overwrite``.
-    settings : Settings, optional
-        Analysis settings (``resample``, ``maneuvers``, ``estimation``).
-    segments : sequence of (float, float)
-        Manual segments, s from the flight start; when empty, ``settings.maneuvers.segments``,
-        else the maneuver detector's usable segments.
-    methods : sequence of str, optional
-        Overrides ``settings.estimation.methods``.
-    rate_hz : float, optional
-        Analysis rate, Hz (default: ``settings.resample.rate_hz`` or the rate-gyro rate).
-    overwrite : bool
-        Replace an existing ``out_dir``.
-    figures : bool
-        Write ``<model>_<method>_fit.png``, ``_residuals.png`` and ``<model>_estimates.png``.
-
-    Returns
-    -------
-    EstimateRun
-
-    Raises
-    ------
-    FdtoolError
-        Missing or unreadable file, bad config or settings, no segments, a failed fit.
-    """
-    from pathlib import Path
-
-    from .. import read
-    from ..aircraft import load_aircraft
-    from ..channels import apply_mapping
-    from ..errors import ReaderError
-    from ..io.atomic import atomic_directory
-    from ..settings import Settings
-    from ..version import __version__
-
-    settings = settings or Settings()
-    if methods:
-        settings = settings.replace(estimation=dataclasses.replace(settings.estimation, methods=tuple(methods)))
-    check_settings(settings.estimation)
-    out = Path(out_dir)
-    if out.exists() and not overwrite:
-        raise ConfigError(f"{out} exists; use --overwrite to replace it")
-    ac = load_aircraft(aircraft)
-    p = Path(path)
-    if not p.exists():
-        raise ReaderError(f"{p}: no such file")
-    raw = read(p)
-    mapped = apply_mapping(raw, ac)
-    for need in ("p", "q", "r"):
-        if need not in mapped:
-            raise EstimationError(f"{p}: no {need!r} channel after mapping with {ac.path or ac.name} "
-                                  f"(the moment equations need body rates)")
-    rate = rate_hz if rate_hz and rate_hz > 0 else settings.resample.rate_hz
-    if not rate or rate <= 0:
-        rate = float(round(min(max(mapped[c].rate_hz for c in ("p", "q", "r")), settings.resample.max_rate_hz), 6))
-    flight = mapped.resample(rate, method=settings.resample.method, band_hz=settings.resample.band_hz)
-    segs: list[Any] = list(segments) or [tuple(s) for s in settings.maneuvers.segments]
-    if segs:
-        try:
-            from ..maneuvers import manual_segments
-
-            segs = list(manual_segments(segs, flight, ac, settings.maneuvers))
-        except ImportError:
-            pass
-    else:
-        try:
-            from ..maneuvers import detect_maneuvers
-        except ImportError:
-            raise EstimationError("no --segment given and maneuver detection is not installed: "
-                                  "give the maneuvers as --segment START:END") from None
-        found = detect_maneuvers(flight, ac, settings.maneuvers)
-        segs = [s for s in found if getattr(s, "rating", "good") != "poor"]
-        if not segs:
-            raise EstimationError(f"{p}: maneuver detection found no usable maneuver "
-                                  f"({len(found)} poor); give --segment START:END")
-    results = estimate(flight, ac, segs, settings.estimation)
-    from .results import results_frame
-
-    frame = results_frame(results)
-    doc = {
-        "provenance": {"fdtool_version": __version__, "input": str(p), "input_sha256": raw.meta.get("sha256"),
-                       "aircraft": ac.name, "settings_hash": settings.hash(), "rate_hz": rate,
-                       "segments": [list(segment_range(s)) for s in segs]},
-        "models": [_model_entry(r) for r in results],
-        "parameters": frame.to_dict(orient="records"),
-    }
-    with atomic_directory(out, overwrite=overwrite) as tmp:
-        frame.to_csv(tmp / "derivatives.csv", index=False)
-        import json
-
-        (tmp / "derivatives.json").write_text(json.dumps(_json_ready(doc), indent=2) + "\n", encoding="utf-8")
-        if figures:
-            import matplotlib.pyplot as plt
-
-            from ..plotting.estimation import plot_estimates, plot_fit, plot_residuals
-
-            dpi = settings.report.dpi
-            for r in results:
-                for suffix, fn in (("fit", plot_fit), ("residuals", plot_residuals)):
-                    fig = fn(r)
-                    fig.savefig(tmp / f"{r.model}_{r.method}_{suffix}.png", dpi=dpi)
-                    plt.close(fig)
-            for model in dict.fromkeys(r.model for r in results):
-                fig = plot_estimates([r for r in results if r.model == model])
-                fig.savefig(tmp / f"{model}_estimates.png", dpi=dpi)
-                plt.close(fig)
-    return EstimateRun(results, segs, out, float(rate))

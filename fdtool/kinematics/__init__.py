@@ -13,7 +13,8 @@ check), :mod:`~.initial` (initial states from the data), :mod:`~.setup` (the pro
 (coloured residuals, input noise), :mod:`~.residuals` (residual colour and why σ exceeds
 the CRB), :mod:`~.airdata` (no-vane air data), :mod:`~.correct` (the corrected flight),
 :mod:`~.sensors` (sensor geometry), :mod:`~.result` (the result), :mod:`~.reconstruct`
-(the driver), :mod:`~.run` (``fdtool compat`` on a file).
+(the driver).  ``fdtool compat`` is the pipeline up to its compat stage
+(:func:`fdtool.pipeline.process_flight` with ``stop_after="compat"``).
 """
 
 from .airdata import AirDataResult, airdata_from_inertial, estimate_wind, fit_wind, needs_air_data, no_vane_air_data

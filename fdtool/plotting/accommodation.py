@@ -37,7 +37,7 @@ def plot_responses(result: Any, fig: Figure | None = None, clip_deg: float = 90.
         Angles beyond ± this are cut off (the linear model of an unaccommodated
         failure diverges; the text of the report gives the values), deg.
     """
-    from fdtool.accommodation.model import unit_of
+    from ..vocabulary import unit_of
 
     resp = result.responses
     names = list(resp.states) + [f"{u} command" for u in resp.slow]
@@ -89,10 +89,10 @@ def plot_commands(result: Any, fig: Figure | None = None) -> Figure:
                 transform=ax.transAxes)
         ax.set_axis_off()
         return fig
-    from fdtool.accommodation.limits import normal_quantile
-    from fdtool.accommodation.model import unit_of
+    from ..estimation.covariance import t_quantile
+    from ..vocabulary import unit_of
 
-    z = normal_quantile(float(result.settings.get("confidence", 0.95)))
+    z = t_quantile(float(result.settings.get("confidence", 0.95)), 0)  # two-sided normal quantile
     labels = []
     for y, (meth, c) in enumerate(rows):
         k, u = _display(unit_of(c.name))

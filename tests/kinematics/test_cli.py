@@ -64,7 +64,9 @@ def test_compat_command_writes_outputs(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "q_bias" in text and "alpha_scale" in text
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["compat.json", "compat.csv", "compat_outputs.png", "compat_residuals.png"])
+        ["compat.json", "compat.csv", "maneuvers.csv", "maneuvers.json", "outcome.json", "figures"])
+    assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
+        ["compat_reconstruction.png", "compat_residuals.png", "timeline.png"])
     d = json.loads((out / "compat.json").read_text())
     rows = {r["parameter"]: r for r in d["parameters"]}
     q = rows["q_bias"]
@@ -80,7 +82,8 @@ def test_compat_command_writes_outputs(tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err
     assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--overwrite", "--no-figures",
                  "--rate", "25"]) == 0
-    assert not (out / "compat_outputs.png").exists()
+    assert not (out / "figures").exists()
+    assert json.loads((out / "outcome.json").read_text())["summary"]["rate_hz"] == 25.0
 
 
 def test_compat_command_bad_input(tmp_path, capsys):
@@ -105,13 +108,14 @@ def test_compat_command_bad_input(tmp_path, capsys):
 
 
 def test_compat_command_reader_options_and_model_settings(tmp_path, capsys):
-    """--read passes reader options (a bad one is a one-line error); --set selects the kinematic model."""
+    """read.dt reaches the reader (one a format does not take is a one-line error); --set selects the kinematic model."""
     log, cfg = _log(tmp_path)
-    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--read", "bogus=1"]) == 2
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--set", "read.dt=0.02"]) == 2
     err = capsys.readouterr().err
-    assert "bogus" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
-    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--read", "dt"]) == 2
-    assert "--read" in capsys.readouterr().err
+    assert "dt" in err and "csv" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--set", "read.dt=-1"]) == 2
+    assert "read" in capsys.readouterr().err
     out = tmp_path / "m"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

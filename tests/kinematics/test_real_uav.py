@@ -15,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 
-from fdtool.kinematics.run import compat_file
+from fdtool.pipeline import process_flight
 from fdtool.settings import Settings
 
 from ._alfa import DEG, load
@@ -31,13 +31,17 @@ def alfa_run(flight_data_dir, configs_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("alfa") / "compat"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        # the flight before the engine cut at 116 s
-        res = compat_file(folder, configs_dir / "alfa.toml", out, Settings(), segments=[(0.0, 110.0)], figures=False)
-    return res, json.loads((out / "compat.json").read_text()), [str(w.message) for w in caught], folder
+        # what ``fdtool compat`` runs: the pipeline up to its compat stage, on the flight before the
+        # engine cut at 116 s
+        settings = Settings.from_dict({"maneuvers": {"segments": [[0.0, 110.0]]}, "report": {"figures": False}})
+        o = process_flight(folder, configs_dir / "alfa.toml", settings, stop_after="compat", dest=out)
+    assert o.status == "ok", o.error
+    outcome = json.loads((out / "outcome.json").read_text())
+    return o.compat, json.loads((out / "compat.json").read_text()), [str(w.message) for w in caught], folder, outcome
 
 
 def test_alfa_table_and_warnings_agree(alfa_run):
-    res, d, caught, _ = alfa_run
+    res, d, caught, _, outcome = alfa_run
     rows = {r["parameter"]: r for r in d["parameters"]}
     warned = {m.group(1) for w in d["warnings"] for m in [re.search(r"parameter (\S+) is not determined", w)] if m}
     undetermined = {p for p, r in rows.items() if not r["determined"]}
@@ -45,15 +49,26 @@ def test_alfa_table_and_warnings_agree(alfa_run):
     # the wind is reported once per component, determined, and no warning says otherwise
     assert list(res.table["parameter"]).count("wind_n") == 1
     assert rows["wind_n"]["determined"] and rows["wind_e"]["determined"]
-    assert not any("wind" in w and "not determined" in w for w in d["warnings"] + caught)
-    assert d["info"]["wind"]["determined"] and d["info"]["wind"]["fit"]["method"] == "airspeed"
-    # a replaced output-error wind says so in its row, not in a warning
+    assert not any("wind" in w and "not determined" in w for w in d["warnings"] + caught + outcome["warnings"])
+    # the run's own warnings (outcome.json) say what compat.json says, no more and no less
+    in_outcome = {m.group(1) for w in outcome["warnings"]
+                  for m in [re.search(r"parameter (\S+) is not determined", w)] if m}
+    assert in_outcome == undetermined
+    wind = d["info"]["wind"]
+    assert wind["determined"] and wind["warnings"] == []
+    # one estimator gives the wind: the output-error fit (at the pipeline's 19.4 Hz, the pitot's
+    # rate, it determines it) or, where it could not, the direct airspeed fit, whose rows say so
     for p in ("wind_n", "wind_e"):
-        assert rows[p]["source"].startswith("inertial velocity") or rows[p]["source"] == "output-error fit"
+        if "fit" in wind:
+            assert wind["fit"]["method"] == "airspeed" and rows[p]["source"].startswith("inertial velocity")
+            assert rows[p]["note"]
+        else:
+            assert rows[p]["source"] == "output-error fit"
+    assert [rows[p]["value"] for p in ("wind_n", "wind_e")] == pytest.approx(wind["wind_ned_mps"][:2], rel=1e-12)
 
 
 def test_alfa_pitot_only_flight_gets_alpha_beta_and_wind(alfa_run, flight_data_dir):
-    res, d, _, folder = alfa_run
+    res, d, _, folder, _ = alfa_run
     assert res.info["converged"]
     tb = res.table.set_index("parameter")
     w = np.array([tb.loc["wind_n", "value"], tb.loc["wind_e", "value"]])
