@@ -30,8 +30,11 @@ MIN_SEGMENT_SAMPLES = 20
 
 
 @dataclass(frozen=True)
-class Segment:
-    """A fitted time range: samples ``[i0, i1)``, from ``t_start`` to ``t_end`` (s)."""
+class FitRange:
+    """A fitted time range: samples ``[i0, i1)`` of the uniform flight, from ``t_start`` to ``t_end`` (s).
+
+    Sample indices of one fit, not a maneuver (that is :class:`fdtool.vocabulary.Segment`).
+    """
 
     i0: int
     i1: int
@@ -51,7 +54,7 @@ class Problem:
         ``"air data"`` (air-data outputs) or ``"inertial"`` (inertial velocity only).
     params : tuple of Parameter
         Instrument-error parameters, then initial states (free or fixed).
-    segments : tuple of Segment
+    segments : tuple of FitRange
         Fitted time ranges.
     x0 : tuple of dict
         Initial states from the data, per segment (SI).
@@ -66,14 +69,14 @@ class Problem:
     outputs: tuple[str, ...]
     mode: str
     params: tuple[Parameter, ...]
-    segments: tuple[Segment, ...]
+    segments: tuple[FitRange, ...]
     x0: tuple[dict[str, float], ...]
     measured_states: tuple[str, ...] = ()
     fixed: tuple[int, ...] = ()
     skipped: tuple[tuple[str, str], ...] = field(default_factory=tuple)
 
 
-def segment_ranges(flight: FlightData, segments: Any) -> list[Segment]:
+def segment_ranges(flight: FlightData, segments: Any) -> list[FitRange]:
     """The fitted segments: the whole flight, or the given ``(t_start, t_end)`` ranges (s) or objects with them."""
     t = flight.time
     if segments is None or (hasattr(segments, "__len__") and len(segments) == 0):
@@ -94,7 +97,7 @@ def segment_ranges(flight: FlightData, segments: Any) -> list[Segment]:
             raise EstimationError(
                 f"compat: segment {a:g}:{b:g} s of flight {flight.flight_id!r} holds {i1 - i0} samples "
                 f"(flight spans {t[0]:g}..{t[-1]:g} s); need at least {MIN_SEGMENT_SAMPLES}")
-        out.append(Segment(i0, i1, float(t[i0]), float(t[i1 - 1])))
+        out.append(FitRange(i0, i1, float(t[i0]), float(t[i1 - 1])))
     return out
 
 

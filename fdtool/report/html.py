@@ -151,6 +151,8 @@ def flight_report_context(outcome: Any, settings: Any, aircraft: Any, figures: S
         "compat_skipped": compat_skipped,
         "compat_resid": compat_resid,
         "compat_enabled": outcome.compat is not None,
+        # which standard error the intervals use (both are in the table: sigma and the Cramer-Rao bound)
+        "compat_intervals": str((getattr(outcome.compat, "info", None) or {}).get("intervals", "")),
         "warnings": list(outcome.warnings),
         "figures": figures_by_section(figures),
         "history": history,

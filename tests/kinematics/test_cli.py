@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import warnings
+from html import escape as html_escape
 from pathlib import Path
 
 import numpy as np
@@ -126,3 +127,23 @@ def test_compat_command_reader_options_and_model_settings(tmp_path, capsys):
     assert d["info"]["model"]["integrator"] == "ab3" and d["info"]["model"]["measured_states"] == ["phi", "psi"]
     assert all(r["fixed"] for r in d["initial_states"])
     assert "phi" not in d["info"]["outputs"] and "intervals" in capsys.readouterr().out
+
+
+def test_report_shows_both_standard_errors_and_which_the_intervals_use(tmp_path):
+    """The flight report's compat table has σ and the Cramér–Rao bound, and states the intervals' choice."""
+    from fdtool.aircraft import load_aircraft
+    from fdtool.pipeline import process_flight
+    from fdtool.report.html import flight_report_context, render_flight_report
+    from fdtool.settings import Settings
+
+    log, cfg = _log(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        o = process_flight(log, cfg, Settings(), stop_after="compat")
+    assert o.status == "ok", o.error
+    html = render_flight_report(flight_report_context(o, Settings(), load_aircraft(cfg), figures=[]))
+    section = html.split('<section id="compat">', 1)[1].split("</section>", 1)[0]
+    assert "<th>σ</th><th>CRB</th>" in section
+    crb = float(o.compat.table.set_index("parameter").loc["q_bias", "stderr_conventional"])
+    assert f"{crb:.3g}" in section or f"{crb:.3e}" in section
+    assert "σ and intervals: " + html_escape(o.compat.info["intervals"]).replace("&#x27;", "&#39;") in section
