@@ -17,12 +17,13 @@ the CRB), :mod:`~.airdata` (no-vane air data), :mod:`~.correct` (the corrected f
 (:func:`fdtool.pipeline.process_flight` with ``stop_after="compat"``).
 """
 
-from .airdata import AirDataResult, airdata_from_inertial, estimate_wind, fit_wind, needs_air_data, no_vane_air_data
+from .airdata import (AirDataResult, air_data_required, airdata_from_inertial, estimate_wind, fit_wind, needs_air_data,
+                      no_vane_air_data)
 from .parameters import known_parameters
 from .presets import PRESETS, resolve_settings
 from .reconstruct import correct_flight, reconstruct
 from .result import CompatibilityResult
 
 __all__ = ["reconstruct", "correct_flight", "known_parameters", "CompatibilityResult", "airdata_from_inertial",
-           "estimate_wind", "fit_wind", "AirDataResult", "no_vane_air_data", "needs_air_data", "PRESETS",
+           "estimate_wind", "fit_wind", "AirDataResult", "no_vane_air_data", "needs_air_data", "air_data_required", "PRESETS",
            "resolve_settings"]

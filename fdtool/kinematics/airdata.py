@@ -38,7 +38,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from statistics import NormalDist
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -520,6 +520,33 @@ def not_measured(flight: FlightData, aircraft: AircraftConfig | None) -> list[st
                 or (kind == "none" and c == "V"):
             out.append(c)
     return out
+
+
+def air_data_required(required: Sequence[str], aircraft: AircraftConfig | None) -> tuple[str, ...]:
+    """The channels to ask of a log whose stages need ``required``, for this aircraft's air-data sensors.
+
+    For an aircraft without vanes (``air_data = "pitot"``) α and β are not asked of the
+    log but the inertial velocity and attitude (:data:`INERTIAL`) are, from which
+    :func:`no_vane_air_data` reconstructs them; without any air-data sensor
+    (``"none"``) V as well.  Other aircraft: ``required`` unchanged.
+
+    Parameters
+    ----------
+    required : sequence of str
+        Canonical channels the stages need (e.g. ``fdtool.vocabulary.REQUIRED_CHANNELS``).
+    aircraft : AircraftConfig or None
+
+    Returns
+    -------
+    tuple of str
+        In the order of ``required``, then the inertial channels added.
+    """
+    kind = air_data_kind(aircraft)
+    if kind not in ("pitot", "none"):
+        return tuple(required)
+    reconstructed = ("alpha", "beta") + (("V",) if kind == "none" else ())
+    kept = tuple(c for c in required if c not in reconstructed)
+    return kept + tuple(c for c in INERTIAL if c not in kept)
 
 
 def needs_air_data(flight: FlightData, aircraft: AircraftConfig | None) -> bool:

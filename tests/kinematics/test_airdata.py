@@ -165,7 +165,7 @@ def test_gauss_markov_noise_model_recovers_its_parameters():
 def test_no_vane_air_data_follows_the_aircraft_config():
     from fdtool.aircraft import AircraftConfig
     from fdtool.errors import ConfigError
-    from fdtool.kinematics import needs_air_data, no_vane_air_data
+    from fdtool.kinematics import air_data_required, needs_air_data, no_vane_air_data
 
     fl, tr = make_flight(44, channels=INERTIAL + ("V", "alpha", "beta"), wind_ned=WIND, duration_s=30.0)
     base = {"aircraft": {"name": "uav"}, "geometry": {"wing_area_m2": 1.0, "span_m": 2.0, "chord_m": 0.5},
@@ -176,6 +176,11 @@ def test_no_vane_air_data_follows_the_aircraft_config():
         AircraftConfig.from_dict({**base, "sensors": {"air_data": "probe"}})
     vanes = AircraftConfig.from_dict(base)
     assert vanes.air_data == "auto" and not needs_air_data(fl, vanes) and needs_air_data(fl, pitot)
+    # what the pipeline asks of the log: alpha (and V without a pitot) replaced by the inertial channels
+    req = ("p", "q", "r", "ax", "ay", "az", "V", "alpha")
+    assert air_data_required(req, vanes) == req
+    assert air_data_required(req, pitot) == req[:7] + ("vn", "ve", "vd", "phi", "theta", "psi")
+    assert air_data_required(req, pitot.replace(air_data="none")) == req[:6] + ("vn", "ve", "vd", "phi", "theta", "psi")
     # a logged alpha/beta of an aircraft without vanes is not used: both are reconstructed
     ad = no_vane_air_data(fl, pitot)
     c = ad.flight
