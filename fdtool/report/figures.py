@@ -107,6 +107,35 @@ def _flight_figures(flight: Any, segs: Sequence[Any], compat: Any) -> list[tuple
     return out
 
 
+def _model_based_figures(r: Any) -> list[tuple[tuple[str, str, str, str], Callable[[], Any]]]:
+    """The figures of one model-based result (``oe``, ``fdoe``, ``tf``): ``((name, title, caption, section), make)``."""
+    from ..plotting.freqresp import plot_convergence, plot_model_fit, plot_prediction, plot_whiteness
+
+    tag = f"{r.model}_{r.method}"
+    out: list[tuple[tuple[str, str, str, str], Callable[[], Any]]] = []
+    if r.time is not None:
+        out.append(((f"fit_{tag}.png", f"{r.model} ({r.method}): measured and model outputs",
+                     "Every fitted output measured (black) and simulated by the identified model (dashed), the "
+                     "maneuvers joined end to end.", "derivatives"), lambda: plot_model_fit(r)))
+        out.append(((f"whiteness_{tag}.png", f"{r.model} ({r.method}): residual autocorrelation",
+                     "Autocorrelation of each output's residuals with the 95 % band of white noise (±1.96/√N) and "
+                     "the Ljung–Box p-value; coloured residuals are why the corrected σ exceeds the Cramér–Rao "
+                     "bound.", "derivatives"), lambda: plot_whiteness(r)))
+    else:
+        out.append(((f"fit_{tag}.png", f"{r.model} ({r.method}): frequency response, measured and model",
+                     "Magnitude and phase of the measured frequency response with its random-error band and "
+                     "coherence, and the identified model's response.", "derivatives"), lambda: plot_model_fit(r)))
+    for k, pred in enumerate((r.extra or {}).get("predictions", ()), 1):
+        out.append(((f"prediction_{tag}_{k}.png", f"{r.model} ({r.method}): prediction of {pred.maneuver} (not fitted)",
+                     "A maneuver held out of the fit (verify in the model's [fit] table) predicted with the fitted "
+                     "parameters, its initial states and own biases re-estimated; Theil's U per output (below 0.3: "
+                     "good).", "derivatives"), lambda pred=pred: plot_prediction(pred)))
+    out.append(((f"convergence_{tag}.png", f"{r.model} ({r.method}): convergence",
+                 "Likelihood cost at each iteration of the Gauss–Newton / Levenberg–Marquardt search.",
+                 "derivatives"), lambda: plot_convergence(r)))
+    return out
+
+
 def start_flight_figures(flight: Any, segments: Sequence[Any], compat: Any, dpi: int = 100) -> "StartedFigures":
     """Start drawing the time-history and compatibility figures in a forked worker and return at once.
 
@@ -234,6 +263,10 @@ def start_figures(outcome: Any, truth: Mapping[str, Any] | None = None, dpi: int
             "derivatives", lambda rs=rs: plot_estimates(rs, truth=truth_d or None))
         for r in rs:
             if r.measured is None or r.modelled is None:
+                continue
+            if "model_fit" in (r.extra or {}):  # oe, fdoe, tf: outputs (or Bode), whiteness, convergence
+                for spec, make in _model_based_figures(r):
+                    add(*spec, make)
                 continue
             if r.method == "fd":
                 add(f"fit_{model}_{r.method}.png", f"{model} (fd): magnitude and phase of the transforms",
