@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "freqresp": "fdtool.cli.freqresp:freqresp_cmd",
     "accommodate": "fdtool.cli.accommodate:accommodate_cmd",
     "blend": "fdtool.cli.blend:blend_cmd",
+    "plan": "fdtool.cli.plan:plan_cmd",
 }
 
 

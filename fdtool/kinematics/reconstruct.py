@@ -130,6 +130,10 @@ def _fit_until_determined(model: KinematicModel, problem: Problem, settings: Com
     return fit, free, undetermined
 
 
+#: the note of a determined instrument error left uncorrected (compat.apply_significant_only)
+NOT_APPLIED = "not applied: not significant (compat.apply_significant_only)"
+
+
 def _rows(model: KinematicModel, fit: FitResult, free: list[int], undetermined: dict[int, str],
           settings: CompatSettings, stats: dict[str, dict[str, Any]]
           ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
@@ -296,6 +300,15 @@ def reconstruct(
     E = model.residuals(Y)
     stats = residual_statistics(model, E, model.mask, OUTPUT_UNIT)
     rows, x0_rows = _rows(model, fit, free, undetermined, settings, stats)
+    # a correction the data do not establish is reported, not applied (compat.apply_significant_only):
+    # it would move the later estimates by its own estimation error, which their sigma does not include
+    kinds = {p.name: p.kind for p in model.params}
+    unapplied: set[str] = set()
+    if settings.apply_significant_only:
+        for r in rows:
+            if r["determined"] and not r["significant"] and kinds.get(r["parameter"]) != "wind":
+                unapplied.add(r["parameter"])
+                r["note"] = "; ".join(n for n in (NOT_APPLIED, r["note"]) if n)
 
     meas_sig, recon = {}, {}
     for k, c in enumerate(outputs):
@@ -304,11 +317,12 @@ def reconstruct(
         recon[c] = np.concatenate([y[:, k] for y in Y])
     time = np.concatenate([model.t[i0:i1] for (i0, i1) in model.segs])
 
-    est = {p.name: float(th[j]) for j, p in enumerate(model.params) if j not in undetermined and p.kind != "x0"}
+    est = {p.name: float(th[j]) for j, p in enumerate(model.params)
+           if j not in undetermined and p.kind != "x0" and p.name not in unapplied}
     need_air = any(c not in meas for c in AIR) and all(c in meas for c in VEL + ATT)
     seg_times = [[sg.t_start, sg.t_end] for sg in problem.segments]
     corrected = correct_flight(meas, est, aircraft, model.pqr_dot, step_params={
-        "mode": mode, "segments": seg_times,
+        "mode": mode, "segments": seg_times, "not_applied": sorted(unapplied),
         "airdata_from_inertial": [c for c in AIR if c not in meas] if need_air else []},
         segments=seg_times if settings.instrument_errors == "per_segment" else None)
     info: dict[str, Any] = dict(fit.info)

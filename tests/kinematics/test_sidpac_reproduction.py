@@ -127,7 +127,9 @@ def test_recipe_command_reproduces_sidpac(flight_data_dir, repo_dir, tmp_path, m
     # every standard error is reported, and those well above the CRB say why
     for row in out["parameters"]:
         assert row["stderr"] >= row["stderr_conventional"] > 0
-        assert (row["stderr_ratio"] > 3) == bool(row["note"]), row["parameter"]
+        assert (row["stderr_ratio"] > 3) == ("Cramer-Rao" in row["note"]), row["parameter"]
+        # a correction the data do not establish is reported, not applied (compat.apply_significant_only)
+        assert row["note"].startswith("not applied") == (not row["significant"]), row["parameter"]
         if row["note"]:
             assert any(k in row["note"] for k in ("residual colour", "model error", "noise on the measured inputs"))
-    assert out["info"]["stderr_explained"] == [r["note"] for r in out["parameters"] if r["note"]]
+    assert out["info"]["stderr_explained"] == [r["note"] for r in out["parameters"] if r["stderr_ratio"] > 3]
