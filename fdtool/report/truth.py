@@ -15,7 +15,7 @@ _LAT_COEFS = ("CY", "Cl", "Cn")
 
 
 def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
-                     chord_m: float | None = None) -> dict[str, float]:
+                     chord_m: float | None = None, body: bool = False) -> dict[str, float]:
     """Truth derivatives to set beside the estimates of ``results``.
 
     Parameters
@@ -39,13 +39,18 @@ def comparable_truth(truth: Mapping[str, Any] | None, fitted: Iterable[str],
         estimates C_α̇ folded into its other derivatives: α̇ = Z_α α + Z_q q + Z_δ δ + …
         (the truth's ``dimensional`` Z row, 1/s), so C_x gains C_α̇ (c̄/2V) Z_x for each
         fitted regressor x and C_q gains C_α̇ Z_q (q̂ is q c̄/2V).  Without ``chord_m`` or
-        the Z row, only C_q + C_α̇ (α̇ ≈ q, the short-period approximation).  Empty for a
+        the Z row, only C_q + C_α̇ (α̇ ≈ q, the short-period approximation).  With ``body``, the
+        truth file's ``derivatives_body`` (CX, CZ: the simulator linearised at trim, small
+        perturbations) are added, folded the same way: the report shows them, marked as a
+        small-perturbation reference; the accuracy tests leave them out.  Empty for a
         flight with a failure: its derivatives change at the failure time and one truth
         does not apply.
     """
     if not truth or truth.get("failures"):
         return {}
     d = {k: float(v) for k, v in (truth.get("derivatives") or {}).items()}
+    if body:
+        d.update({k: float(v) for k, v in (truth.get("derivatives_body") or {}).items()})
     fitted = set(fitted)
     dim = truth.get("dimensional") or {}
     v = (truth.get("flight_condition") or {}).get("V_mps")
@@ -81,8 +86,9 @@ def truth_notes(truth: Mapping[str, Any] | None, fitted: Iterable[str]) -> dict[
 
     * **α̇ folded**: the model has no α̇ term but the simulator has C_α̇; the truth given is
       :func:`comparable_truth`'s, the α̇ derivative folded through the α̇ equation.
-    * **no truth (body axes)**: CX, CZ of the nonlinear simulator, which is linear in wind
-      axes (CL, CD): the body-axis coefficients carry ΔCL·Δα products.
+    * **truth linearised at trim (body axes)**: CX, CZ of the nonlinear simulator, which is
+      linear in wind axes (CL, CD): the truth beside them is the body-axis linearisation at trim
+      (``derivatives_body``), and the coefficients also carry ΔCL·Δα products.
     * **airspeed not modelled**: the simulator has C_u ≠ 0 and the model no ``u`` regressor;
       the C_u û term is unmodelled (small on short maneuvers, not on long segments).
     * **gust roll rate not measured**: with turbulence the aerodynamics see p − p_g and the
@@ -118,8 +124,8 @@ def truth_notes(truth: Mapping[str, Any] | None, fitted: Iterable[str]) -> dict[
         regs = {n.partition("_")[2] for n in names if n.startswith(coef + "_")}
         notes = []
         if coef in ("CX", "CZ") and nonlinear:
-            notes.append("no truth: the simulator is linear in wind axes (CL, CD); body-axis CX, CZ "
-                         "carry dCL*dalpha products")
+            notes.append("truth linearised at trim: the simulator is linear in wind axes (CL, CD), so its "
+                         "body-axis CX, CZ also carry dCL*dalpha products the model cannot see")
         if coef in _LON_COEFS and float(d.get(f"{coef}_alphadot", 0.0) or 0.0) and "alphadot" not in regs \
                 and coef not in ("CX", "CZ"):
             notes.append(f"alphadot folded: truth includes {coef}_alphadot through the alphadot equation")
