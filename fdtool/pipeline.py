@@ -346,7 +346,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             else:
                 prov["input_sha256"] = input_sha256(path)
         with rec.step("read"):
-            raw = read_records(records) if records else read(path)
+            raw = read_records(records) if records else read(path, **settings.read.options())
         # the id may come from inside the file: it becomes a folder name only once made safe
         rec.flight_id = safe_flight_id(raw.flight_id or rec.flight_id)
         folder = None

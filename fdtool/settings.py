@@ -32,6 +32,26 @@ from .vocabulary import COLLINEAR_R
 
 
 @dataclass(frozen=True)
+class ReadSettings:
+    """Reading the log (options of the matrix readers, :mod:`fdtool.io.matlab` and ASCII).
+
+    Attributes
+    ----------
+    dt : float
+        Sample interval, s, that times a matrix's rows, instead of its time column; 0 (the
+        default) keeps the logged times.  A legacy analysis that integrated at a fixed
+        ``dt`` although its logged intervals jitter (SIDPAC's F-18 HARV lateral example) is
+        reproduced only on its own time base.
+    """
+
+    dt: float = 0.0
+
+    def options(self) -> dict[str, Any]:
+        """Keyword options for :func:`fdtool.read` (none when every value is the default)."""
+        return {"dt": self.dt} if self.dt > 0 else {}
+
+
+@dataclass(frozen=True)
 class ResampleSettings:
     """Putting canonical channels on one time base.
 
@@ -98,6 +118,54 @@ class CompatSettings:
         every maneuver adds its own initial states to the fit, and the cost grows
         faster than the data: on a one-hour flight with a maneuver a minute, all 60
         took 540 s.
+    preset : str
+        Kinematic-model preset (``fdtool.kinematics.presets``): ``""`` (none), ``"full"``
+        (six integrated states, every output, free initial states: the default model),
+        ``"sidpac_lon"``, ``"sidpac_lat"`` (SIDPAC's ``compat_lon_demo`` /
+        ``compat_lat_demo`` set-ups).  The model keys below left empty (``""``, ``()``,
+        0) take the preset's value, else the default named with each; ``estimate`` too.
+    outputs : tuple of str
+        Outputs fitted (``V alpha beta phi theta psi h vn ve vd``); default: every one the
+        flight has.
+    measured_states : tuple of str
+        States taken from the measurements instead of integrated (``u v w`` from
+        ``V alpha beta``, ``phi theta psi`` from the attitude channels); needs the
+        ``ab3`` integrator.  Default: none.
+    initial_states : str
+        ``free`` (estimated per segment; default) or ``fixed`` (held at the value from
+        the data).
+    initial_values : str
+        How the initial states are taken from the data: ``mean`` (mean of the first
+        0.1 s; default), ``first`` (first sample) or ``smoothed`` (SIDPAC's end-point
+        smoothing: low-pass at ``smooth_hz``, extrapolated to the first sample).
+    smooth_hz : float
+        Cut-off of the ``smoothed`` initial values, Hz (default 2).
+    scale_convention : str
+        What an output scale factor k multiplies: ``absolute`` (y = k·x + b; default),
+        ``first_sample`` (y = k·(x − x₀) + x₀ + b, x₀ the model output at the segment's
+        first sample: SIDPAC's) or ``trim`` (y = k·(x − x̄) + x̄ + b, x̄ the measured
+        mean over the segment).  k is reported with nominal 1 in every convention.
+    instrument_errors : str
+        ``shared`` (one value per flight, the default) or ``per_segment`` (each segment
+        its own, named ``q_bias[0]``, ``q_bias[1]``...).
+    integrator : str
+        ``auto`` (default: ``quaternion`` unless states are measured, then ``ab3``),
+        ``quaternion`` (attitude quaternion and NED velocity, trapezoidal) or ``ab3``
+        (Euler-angle body-axis equations, third-order Adams–Bashforth started by two
+        second-order Runge–Kutta steps: SIDPAC's).
+    step_tol : float
+        The search ends when every step is below this many standard errors (default 0.01).
+    wind_model : str
+        Wind of the no-vane air-data reconstruction: ``constant`` or
+        ``piecewise_linear`` (slowly varying, knots every ``wind_knot_s``, merged
+        where the heading changes too little to tell the wind apart).
+    wind_knot_s : float
+        Knot spacing of the ``piecewise_linear`` wind, s (default 60: a knot needs a turn or
+        two of data to tell its wind from the turbulence).
+    recipe_names : tuple of (str, str)
+        A name for each parameter beside fdtool's, written to the ``recipe_name``
+        column (for reproductions of published analyses); in TOML an inline table
+        ``recipe_names = { ax_bias = "ax bias" }`` or a list of pairs.
     """
 
     enabled: bool = True
@@ -111,6 +179,19 @@ class CompatSettings:
     confidence: float = 0.95
     cov_type: str = "colored"
     max_segments: int = 12
+    preset: str = ""
+    outputs: tuple[str, ...] = ()
+    measured_states: tuple[str, ...] = ()
+    initial_states: str = ""
+    initial_values: str = ""
+    smooth_hz: float = 0.0
+    scale_convention: str = ""
+    instrument_errors: str = "shared"
+    integrator: str = ""
+    step_tol: float = 0.0
+    wind_model: str = "constant"
+    wind_knot_s: float = 60.0
+    recipe_names: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -317,6 +398,7 @@ class ReportSettings:
 class Settings:
     """All analysis settings."""
 
+    read: ReadSettings = field(default_factory=ReadSettings)
     resample: ResampleSettings = field(default_factory=ResampleSettings)
     compat: CompatSettings = field(default_factory=CompatSettings)
     maneuvers: ManeuverSettings = field(default_factory=ManeuverSettings)
@@ -416,6 +498,8 @@ def _coerce(value: Any, tp: Any, where: str, key: str) -> Any:
                 raise TypeError
             return value
         if origin is tuple:
+            if isinstance(value, Mapping):  # a TOML table for a tuple of (key, value) pairs
+                value = list(value.items())
             if isinstance(value, str) or not hasattr(value, "__iter__"):
                 value = [value]
             items = list(value)
@@ -511,6 +595,7 @@ _S_LONG = 3600.0  # an hour: longer than any maneuver, window or trim span
 
 #: allowed values per section and key (keys not listed are free: names checked by their stage)
 LIMITS: dict[str, dict[str, Range | Choice]] = {
+    "read": {"dt": Range(0.0, _S_LONG, unit="s (0 = the logged times)")},
     "resample": {
         "rate_hz": Range(0.0, 10_000.0, unit="Hz (0 = automatic)"),
         "max_rate_hz": Range(0.0, 10_000.0, open_low=True, unit="Hz"),
@@ -523,6 +608,17 @@ LIMITS: dict[str, dict[str, Range | Choice]] = {
         "confidence": _CONFIDENCE,
         "cov_type": _COV,
         "max_segments": Range(0, 10_000, unit="(0 = all)"),
+        # the kinematic-model keys ("" / 0 = the preset's value, else the default)
+        "preset": Choice(("", "full", "sidpac_lon", "sidpac_lat")),
+        "initial_states": Choice(("", "free", "fixed")),
+        "initial_values": Choice(("", "mean", "first", "smoothed")),
+        "smooth_hz": Range(0.0, 1_000.0, unit="Hz (0 = the preset's or 2)"),
+        "scale_convention": Choice(("", "absolute", "first_sample", "trim")),
+        "instrument_errors": Choice(("shared", "per_segment")),
+        "integrator": Choice(("", "auto", "quaternion", "ab3")),
+        "step_tol": Range(0.0, 100.0, unit="standard errors (0 = the preset's or 0.01)"),
+        "wind_model": Choice(("constant", "piecewise_linear")),
+        "wind_knot_s": Range(1.0, _S_LONG, unit="s"),
     },
     "maneuvers": {
         "window_s": Range(0.0, _S_LONG, open_low=True, unit="s"),

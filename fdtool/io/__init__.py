@@ -16,6 +16,7 @@ which extra to install when one is missing.
 from __future__ import annotations
 
 import glob as _glob
+import inspect
 import os
 import stat
 from pathlib import Path
@@ -230,7 +231,15 @@ def read(path: str | Path | Sequence[str | Path], format: str | None = None, **o
     if kind == "folder" and fmt != "csv":
         raise ReaderError(f"{p}: is a directory, not a log file")
     f = formats()[fmt]
-    return f.load(f.reader)(p, **options)
+    reader = f.load(f.reader)
+    if options:
+        # an option this format's reader does not take (``read.dt`` on a CSV log) is a setting error
+        params = inspect.signature(reader).parameters
+        if not any(v.kind is v.VAR_KEYWORD for v in params.values()):
+            unknown = sorted(set(options) - set(params))
+            if unknown:
+                raise ReaderError(f"{p}: reader option(s) {', '.join(unknown)} not known to the {fmt} reader")
+    return reader(p, **options)
 
 
 def write(flight: FlightData, path: str | Path, format: str | None = None, **options: Any) -> Path:  # noqa: A002

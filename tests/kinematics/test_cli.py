@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import warnings
+from html import escape as html_escape
 from pathlib import Path
 
 import numpy as np
@@ -105,3 +106,44 @@ def test_compat_command_bad_input(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "'q'" in err or " q" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_compat_command_reader_options_and_model_settings(tmp_path, capsys):
+    """read.dt reaches the reader (one a format does not take is a one-line error); --set selects the kinematic model."""
+    log, cfg = _log(tmp_path)
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--set", "read.dt=0.02"]) == 2
+    err = capsys.readouterr().err
+    assert "dt" in err and "csv" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+    assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(tmp_path / "o"), "--set", "read.dt=-1"]) == 2
+    assert "read" in capsys.readouterr().err
+    out = tmp_path / "m"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert _run(["compat", str(log), "--aircraft", str(cfg), "--out", str(out), "--no-figures",
+                     "--set", "compat.measured_states=[\"phi\", \"psi\"]", "--set", "compat.initial_states=\"fixed\"",
+                     "--set", "compat.scale_convention=\"first_sample\""]) == 0
+    d = json.loads((out / "compat.json").read_text())
+    assert d["info"]["model"]["integrator"] == "ab3" and d["info"]["model"]["measured_states"] == ["phi", "psi"]
+    assert all(r["fixed"] for r in d["initial_states"])
+    assert "phi" not in d["info"]["outputs"] and "intervals" in capsys.readouterr().out
+
+
+def test_report_shows_both_standard_errors_and_which_the_intervals_use(tmp_path):
+    """The flight report's compat table has σ and the Cramér–Rao bound, and states the intervals' choice."""
+    from fdtool.aircraft import load_aircraft
+    from fdtool.pipeline import process_flight
+    from fdtool.report.html import flight_report_context, render_flight_report
+    from fdtool.settings import Settings
+
+    log, cfg = _log(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        o = process_flight(log, cfg, Settings(), stop_after="compat")
+    assert o.status == "ok", o.error
+    html = render_flight_report(flight_report_context(o, Settings(), load_aircraft(cfg), figures=[]))
+    section = html.split('<section id="compat">', 1)[1].split("</section>", 1)[0]
+    assert "<th>σ</th><th>CRB</th>" in section
+    crb = float(o.compat.table.set_index("parameter").loc["q_bias", "stderr_conventional"])
+    assert f"{crb:.3g}" in section or f"{crb:.3e}" in section
+    assert "σ and intervals: " + html_escape(o.compat.info["intervals"]).replace("&#x27;", "&#39;") in section
