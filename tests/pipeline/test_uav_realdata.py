@@ -34,7 +34,10 @@ def test_identify_real_uav_log(flight_data_dir: Path, tmp_path: Path, capsys, lo
                                derived: tuple[str, ...]) -> None:
     code, _, err = _identify([str(flight_data_dir / log), "--aircraft", str(REPO / "configs" / f"{config}.toml"),
                               "--out", str(tmp_path)], capsys)
-    assert code == 0, err
+    # the analysis runs to the end (exit 0); its verdict may reject the flight (exit 4): the Cub's
+    # moment fits explain almost nothing of Cm, Cl, Cn (R² < 0.05, issue 17's example of a flight
+    # that must not be reported "ok"), which the verdict says
+    assert code in (0, 4), err
     assert "Traceback" not in err and "internal error" not in err
     (folder,) = [p for p in tmp_path.iterdir() if p.is_dir()]
     for name in FULL_SET:
@@ -42,6 +45,8 @@ def test_identify_real_uav_log(flight_data_dir: Path, tmp_path: Path, capsys, lo
     assert any((folder / "figures").glob("*.png"))
     outcome = json.loads((folder / "outcome.json").read_text())
     assert outcome["status"] == "ok"
+    assert outcome["verdict"]["verdict"] in ("accepted", "review", "rejected")
+    assert (code == 4) == (outcome["verdict"]["verdict"] == "rejected")
     # the compatibility check runs on logged rates and accelerations (ALFA), and is skipped, saying
     # why, when they are derived from the pose it would check (cubs2)
     derived_inputs = "p" in derived
