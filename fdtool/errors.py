@@ -31,6 +31,12 @@ class EstimationError(FdtoolError):
     """An estimation cannot be carried out (no data, singular problem, no usable maneuver)."""
 
 
+class NoUsableManeuverError(EstimationError):
+    """Every segment of the flight was rated poor (or none was found): nothing to estimate from.
+
+    The flight fails, and its verdict says why (:func:`fdtool.verdict.failure_verdict`)."""
+
+
 class OutputError(FdtoolError):
     """An output cannot be written: read-only or full disk, permission denied, a path that
     leaves the results folder, or a folder another run is writing."""

@@ -36,8 +36,8 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from .aircraft import AircraftConfig, load_aircraft
 from .channels import apply_mapping
-from .errors import (EstimationError, FdtoolError, MappingError, OutputError, OutputExistsError, ReaderError,
-                     os_error)
+from .errors import (EstimationError, FdtoolError, MappingError, NoUsableManeuverError, OutputError,
+                     OutputExistsError, ReaderError, os_error)
 from .estimation import estimate
 from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
 from .flight import FlightData
@@ -51,7 +51,7 @@ from .outputs import flight_folder, safe_flight_id
 from .settings import Settings
 from .kinematics.reconstruct import INPUTS as COMPAT_INPUTS
 from .requirements import derivation_groups, required_channels, wanted_channels
-from .verdict import judge
+from .verdict import failure_verdict, judge
 from .vocabulary import CONTROLS, REQUIRED_CHANNELS, Segment
 
 log = logging.getLogger(__name__)
@@ -382,7 +382,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
             if not usable:
                 low = sum("not_wingborne" in (s.evidence or {}) for s in segments)
                 why = f", {low} of them below the wing-borne airspeed" if low else ""
-                raise EstimationError(
+                raise NoUsableManeuverError(
                     f"{name}: no usable maneuver found ({len(segments)} segment(s), all rated poor{why}); "
                     f"give maneuvers with --segment START:END or check [maneuvers] settings")
             derived_inputs = [c for c in COMPAT_INPUTS if c in flight and flight[c].meta.get("derived")]
@@ -457,7 +457,7 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
     return FlightOutcome(flight_id=rec.flight_id, input_path=name, status="failed", error=error,
                          error_type=error_type, stage=rec.stage, warnings=unique_warnings(rec.warnings),
                          timings=dict(rec.timings), command_line=command_line, segments=tuple(segments),
-                         last_stage=stop_after, **prov)
+                         last_stage=stop_after, verdict=failure_verdict(error_type, error), **prov)
 
 
 def prepare_flight(raw: FlightData, aircraft: AircraftConfig, settings: Settings, where: str | Path,

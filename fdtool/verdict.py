@@ -71,7 +71,7 @@ class Finding:
     rule : str
         The rule (``implausible-data``, ``departed``, ``out-of-envelope``, ``compat-refused``,
         ``axis-unexcited``, ``axis-not-logged``, ``poor-fit``, ``non-white-residuals``,
-        ``methods-disagree``, ``wide-interval``, ``stage-warning``).
+        ``methods-disagree``, ``wide-interval``, ``stage-warning``, ``no-usable-maneuver``).
     severity : str
         ``error``, ``caution`` or ``note``.
     scope : str
@@ -138,6 +138,34 @@ class Verdict:
         return cls(str(d["verdict"]), dict(d.get("models", {})),
                    tuple(Finding.from_dict(f) for f in d.get("findings", ()) if isinstance(f, Mapping)),
                    dict(d.get("axes", {})))
+
+
+def failure_verdict(error_type: str, error: str) -> Verdict | None:
+    """The verdict of a flight that failed because the data hold nothing to identify.
+
+    A flight whose maneuvers were all rated poor (``NoUsableManeuverError``: a multicopter, a
+    vehicle on the ground, a log without deliberate inputs) is analysed as far as it can be, and
+    the answer to "what can this flight support?" is a verdict, not only an error: ``rejected``
+    with the rule ``no-usable-maneuver`` naming why and what would admit maneuvers.  Other
+    failures (unreadable input, bad config, a bug) carry no verdict: the flight was not judged.
+
+    Parameters
+    ----------
+    error_type : str
+        Class name of the error the flight failed with.
+    error : str
+        Its one-line message.
+
+    Returns
+    -------
+    Verdict or None
+    """
+    if error_type != "NoUsableManeuverError":
+        return None
+    remedy = "give maneuvers with --segment START:END, or check the [maneuvers] settings and the controls' mapping"
+    sentence = "not identified: no usable maneuver"
+    return Verdict("rejected", {}, (Finding("no-usable-maneuver", "error", "flight", error, remedy),),
+                   {"longitudinal": sentence, "lateral": sentence})
 
 
 def worst(verdicts: Iterable[str]) -> str:

@@ -133,6 +133,8 @@ def identify_cmd(logs: tuple[Path, ...], aircraft: str, out: str, settings_file:
         for o in batch.outcomes:
             if o.status == "failed":
                 click.echo(f"fdtool: error: {flight_summary(o)}", err=True)
+                if o.verdict is not None:  # failed for want of data: what it can support is the verdict
+                    click.echo(verdict_lines(o), err=True)
             else:
                 click.echo(flight_summary(o))
                 click.echo(verdict_lines(o))

@@ -229,3 +229,15 @@ def test_departed_simulated_flight_is_rejected_end_to_end(tmp_path):
     assert o.verdict.verdict == "rejected" and set(o.verdict.models.values()) == {"rejected"}
     rules = {f.rule for f in o.verdict.findings if f.severity == "error"}
     assert {"departed", "implausible-data"} <= rules
+
+
+def test_failure_verdict_only_for_a_flight_without_usable_maneuvers():
+    """A flight whose maneuvers were all poor is rejected with the reason; other failures are not judged."""
+    from fdtool.verdict import failure_verdict
+
+    v = failure_verdict("NoUsableManeuverError", "x.ulg: no usable maneuver found (2 segment(s), all rated poor)")
+    assert v is not None and v.verdict == "rejected"
+    assert [(f.rule, f.severity, f.scope) for f in v.findings] == [("no-usable-maneuver", "error", "flight")]
+    assert "--segment" in v.findings[0].remedy and set(v.axes) == {"longitudinal", "lateral"}
+    assert failure_verdict("ReaderError", "x.ulg: no such file") is None
+    assert failure_verdict("EstimationError", "singular") is None

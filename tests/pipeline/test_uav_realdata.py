@@ -66,4 +66,11 @@ def test_px4_test_logs_no_usable_maneuver(flight_data_dir: Path, tmp_path: Path,
     assert code == 1
     assert "no usable maneuver found" in err and "below the wing-borne airspeed" in err
     assert "Traceback" not in err and "internal error" not in err
+    assert "REJECTED" in err and "no usable maneuver" in err  # the verdict says what the flight supports
     assert not any(tmp_path.iterdir())  # nothing half-written
+    code, out, _ = _identify([str(flight_data_dir / log), "--aircraft", str(REPO / "configs" / "px4.toml"),
+                              "--out", str(tmp_path), "--json"], capsys)
+    (flight,) = json.loads(out)["flights"]
+    assert code == 1 and flight["status"] == "failed"
+    assert flight["verdict"]["verdict"] == "rejected"
+    assert [f["rule"] for f in flight["verdict"]["findings"]] == ["no-usable-maneuver"]
