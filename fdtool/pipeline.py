@@ -39,6 +39,7 @@ from .channels import apply_mapping
 from .errors import (EstimationError, FdtoolError, MappingError, NoUsableManeuverError, OutputError,
                      OutputExistsError, ReaderError, os_error)
 from .estimation import estimate
+from .estimation.api import check_settings as check_estimation_settings
 from .estimation.history import estimate_history  # noqa: F401 - fdtool.pipeline.estimate_history, as before
 from .flight import FlightData
 from .io import input_sha256, read, read_records
@@ -332,6 +333,10 @@ def _process_flight(path: Path, aircraft: AircraftConfig | str | Path, settings:
     segments: list[Segment] = []
     try:
         settings.validate()
+        if upto >= STAGES.index("estimate"):
+            # a bad [estimation] choice (oe without its model...) is refused before the log is read
+            # and before any stage's warnings
+            check_estimation_settings(settings.estimation)
         with rec.step("aircraft"):
             ac = load_aircraft(aircraft)
         prov.update(aircraft=ac.name, aircraft_sha256=aircraft_hash(ac))
