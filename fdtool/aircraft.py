@@ -268,7 +268,9 @@ class AircraftConfig:
         sensors = {}
         air_data = "auto"
         for sname, s in table("sensors").items():
-            if sname == "air_data":  # which air-data sensors there are, not a mounting
+            if sname == "air_data" and not isinstance(s, Mapping):
+                # a string: which air-data sensors there are ([sensors] air_data = "pitot"); a table
+                # [sensors.air_data] is the mounting of the air-data boom (position, delay, bias)
                 if s not in AIR_DATA_SENSORS:
                     raise ConfigError(f"{where}: sensors.air_data = {s!r}: use one of {', '.join(AIR_DATA_SENSORS)}")
                 air_data = str(s)
